@@ -238,4 +238,4 @@ def test_solve_dispatches_every_method(env, method):
                          penalty=small(env.penalty, k_max=10, nu_max=2), sqp=small(env.sqp, starts=2))
     r = solve(paper(env, 0.5), method, e, seed=1)
     assert r.method == method and r.h.shape == (8,) and r.nfev > 0
-    assert set(r.summary()) >= {"method", "kt", "alpha", "seed", "h", "objective", "feasible", "nit", "nfev", "wall_s"}
+    assert set(r.record()) >= {"method", "k_t", "alpha", "seed", "h", "objective", "feasible", "nit", "nfev", "wall_s"}

@@ -21,11 +21,11 @@ def run_path(runs_dir: str | Path, method: str, k_t: float) -> Path:
 
 
 def save_run(path: str | Path, result, **extra) -> Path:
-    """A Result's scalar summary as JSON (with its constraint values), for 06_summary to gather;
+    """A Result's record as JSON (with its constraint values), for 06_summary to gather;
     ``path`` is ``run_path(runs_dir, result.method, result.k_t)``."""
     from ..files import write_text
 
-    data = result.summary()
+    data = result.record()
     data.update(g=np.asarray(result.g).tolist(), constraint_names=list(result.constraint_names), **extra)
     return write_text(path, json.dumps(data, indent=1) + "\n")
 

@@ -63,12 +63,34 @@ class Result:
 
     @property
     def worst_constraint(self) -> str:
+        """The name of the constraint with the largest g (the most violated, or the closest to binding)."""
         return self.constraint_names[int(np.argmax(self.g))] if self.constraint_names else ""
 
-    def summary(self) -> dict:
-        """The JSON-friendly scalar view (the CLI's ``solve --json`` keys)."""
-        return {"method": self.method, "kt": self.k_t, "alpha": self.alpha, "seed": self.seed,
-                "h": self.h.tolist(), "objective": self.objective, "total_time": self.total_time,
-                "jerk_integral": self.jerk_integral, "max_violation": self.max_violation,
-                "feasible": self.feasible, "nit": self.nit, "nfev": self.nfev, "wall_s": self.wall_s,
-                "message": self.message}
+    @property
+    def rank(self) -> tuple[bool, float]:
+        """This result's place in the one order of outcomes (see :func:`rank`)."""
+        return rank(self.feasible, self.objective, self.max_violation)
+
+    def record(self) -> dict:
+        """The one flat, JSON-friendly view of a result: plain floats, ints and a list ``h``.
+
+        Studies, fronts, saved runs and ``alcpso solve --json`` all start from this dict.
+        """
+        return {"method": self.method, "k_t": float(self.k_t), "alpha": float(self.alpha),
+                "seed": None if self.seed is None else int(self.seed), "h": [float(v) for v in self.h],
+                "objective": float(self.objective), "total_time": float(self.total_time),
+                "jerk_integral": float(self.jerk_integral), "max_violation": float(self.max_violation),
+                "feasible": bool(self.feasible), "nit": int(self.nit), "nfev": int(self.nfev),
+                "wall_s": float(self.wall_s), "message": self.message}
+
+
+def rank(feasible: bool, objective: float, max_violation: float) -> tuple[bool, float]:
+    """The one order of solver outcomes, as a sort key: feasible first, by the least objective; then
+    the infeasible ones, by the least max violation.
+
+    Examples
+    --------
+    >>> sorted([(False, 1.0, 0.3), (True, 9.0, 0.0), (True, 5.0, 0.0)], key=lambda r: rank(*r))
+    [(True, 5.0, 0.0), (True, 9.0, 0.0), (False, 1.0, 0.3)]
+    """
+    return (not feasible, float(objective) if feasible else float(max_violation))

@@ -1,0 +1,51 @@
+"""Command line: ``alcpso ik | evaluate | solve | pareto | reproduce | study``.
+
+One module per command, each with ``add_parser(sub)`` and ``run(args) -> int``. Command code lives
+here, not in the library: the library raises :class:`~alcpso.errors.InputError` naming the parameter
+it was given (a check takes the name to report, and the commands pass their flags), and this layer
+turns it into one line on stderr and exit 2.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from ..errors import InputError
+from . import evaluate, ik, pareto, reproduce, solve, study
+from .common import EXIT_INFEASIBLE, EXIT_INPUT, EXIT_INTERRUPTED, EXIT_OK, Parser
+
+COMMANDS = (ik, evaluate, solve, pareto, reproduce, study)
+
+__all__ = ["EXIT_INFEASIBLE", "EXIT_INPUT", "EXIT_INTERRUPTED", "EXIT_OK", "build_parser", "main"]
+
+
+def build_parser() -> Parser:
+    """The ``alcpso`` parser, one subparser per module of :data:`COMMANDS`."""
+    parser = Parser(prog="alcpso", description="Time-jerk optimal trajectory planning (Lu et al., 2017).")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
+    for command in COMMANDS:
+        command.add_parser(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run one command; its exit code (0 ok, 2 bad input, 3 infeasible, 130 interrupted)."""
+    try:
+        args = build_parser().parse_args(argv)
+        return args.func(args)
+    except InputError as e:
+        print(f"alcpso: error: {e}", file=sys.stderr)
+        return EXIT_INPUT
+    except BrokenPipeError:
+        return EXIT_OK
+    except KeyboardInterrupt:
+        print("alcpso: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except MemoryError:
+        print("alcpso: error: out of memory (a smaller --rate, fewer plan points or particles would fit)",
+              file=sys.stderr)
+        return EXIT_INPUT
+    except OSError as e:                 # the file system refused a read or write that the checks allowed
+        where = f": {e.filename}" if e.filename else ""
+        print(f"alcpso: error: {e.strerror or e}{where}", file=sys.stderr)
+        return EXIT_INPUT

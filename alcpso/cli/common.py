@@ -1,0 +1,109 @@
+"""What every command shares: the parser that turns a bad argument into one line, number parsing,
+the environment and problem from the common flags, JSON and table printing, and a heartbeat."""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import math
+import re
+import sys
+import threading
+import time
+
+import numpy as np
+
+from ..errors import InputError
+
+EXIT_OK, EXIT_INPUT, EXIT_INFEASIBLE, EXIT_INTERRUPTED = 0, 2, 3, 130
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse that reports a bad argument as an InputError (one line, exit 2), not usage text."""
+
+    def error(self, message: str):
+        raise InputError(message)
+
+
+# A plain decimal or scientific number: no spaces inside, no digit separators ("7 5" and "7_5" are not 75).
+_NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
+
+
+def floats(text: str, name: str) -> np.ndarray:
+    """Comma-separated plain numbers; ``name`` is the flag a bad value is reported under."""
+    items = [v.strip() for v in text.split(",")]
+    if items and items[-1] == "":
+        items.pop()                                # a trailing comma is harmless
+    for v in items:
+        if not _NUMBER.fullmatch(v):
+            raise InputError(f"{name} must be comma-separated numbers, got {v!r} in {text!r}")
+    if not items:
+        raise InputError(f"{name} needs at least one value")
+    return np.array([float(v) for v in items])
+
+
+def add_env(p: argparse.ArgumentParser, json_help: str = "print JSON instead of a table") -> None:
+    """``--env`` and ``--json``, the same on every command that reads one environment."""
+    p.add_argument("--env", metavar="FILE", help="environment file (default: the repository's environment.toml)")
+    if json_help:
+        p.add_argument("--json", action="store_true", help=json_help)
+
+
+def add_objective(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--kt", type=float, help="time weighting K_T in [0, 1] (default: first of [objective] k_t)")
+    p.add_argument("--alpha", type=float, help="elastic coefficient (default: [objective] alpha)")
+
+
+def environment(args):
+    from .. import environment
+
+    return environment.load(args.env)
+
+
+def problem(env, args):
+    from ..environment import check_alpha, check_k_t
+    from ..problem import TimeJerkProblem
+
+    k_t = None if args.kt is None else check_k_t(args.kt, "--kt")
+    alpha = None if args.alpha is None else check_alpha(args.alpha, "--alpha")
+    return TimeJerkProblem.from_environment(env, k_t=k_t, alpha=alpha)
+
+
+def table(rows: list[list[str]]) -> str:
+    widths = [max(len(r[c]) for r in rows) for c in range(len(rows[0]))]
+    return "\n".join("  ".join(cell.rjust(w) for cell, w in zip(r, widths)) for r in rows)
+
+
+@contextlib.contextmanager
+def heartbeat(what: str, first_s: float = 3.0, every_s: float = 10.0):
+    """A line on stderr while a long computation runs (after ``first_s``, then every ``every_s``)."""
+    done = threading.Event()
+    t0 = time.perf_counter()
+
+    def beat():
+        wait = first_s
+        while not done.wait(wait):
+            print(f"alcpso: {what}: still running, {time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
+            wait = every_s
+
+    thread = threading.Thread(target=beat, daemon=True)
+    thread.start()
+    try:
+        yield
+    finally:
+        done.set()
+        thread.join()
+
+
+def to_json(data) -> str:
+    """Strict JSON: a non-finite number (never expected) becomes null instead of the invalid NaN."""
+    def clean(v):
+        if isinstance(v, float) and not math.isfinite(v):
+            return None
+        if isinstance(v, dict):
+            return {k: clean(x) for k, x in v.items()}
+        if isinstance(v, (list, tuple)):
+            return [clean(x) for x in v]
+        return v
+    return json.dumps(clean(data), allow_nan=False)

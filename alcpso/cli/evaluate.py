@@ -1,0 +1,39 @@
+"""``alcpso evaluate``: the objective and every constraint at one interval vector h."""
+
+from __future__ import annotations
+
+from .common import EXIT_OK, add_env, add_objective, environment, floats, problem, table, to_json
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("evaluate", help="objective and constraints for one interval vector h")
+    p.add_argument("--h", required=True, help="comma-separated interval durations in seconds")
+    add_env(p)
+    add_objective(p)
+    p.set_defaults(func=run)
+
+
+def constraint_rows(problem, g) -> list[list[str]]:
+    rows = [["constraint", "g", "unit", "status"]]
+    for name, unit, value in zip(problem.constraint_names, problem.constraint_units, g):
+        rows.append([name, f"{value:+.6f}", unit, "ok" if value <= 0 else "VIOLATED"])
+    return rows
+
+
+def run(args) -> int:
+    env = environment(args)
+    prob = problem(env, args)
+    e = prob.evaluate(prob.check_h(floats(args.h, "--h")))
+    out = {"total_time": float(e.total_time[0]), "jerk_integral": float(e.jerk_integral[0]),
+           "objective": float(e.objective[0]), "constraints": e.g[0].tolist(),
+           "max_violation": float(e.max_violation[0])}
+    if args.json:
+        print(to_json(out))
+    else:
+        print(f"K_T = {prob.k_t:g}, alpha = {prob.alpha:g}")
+        print(f"total time     {out['total_time']:.6f} s")
+        print(f"jerk integral  {out['jerk_integral']:.6f}")
+        print(f"objective      {out['objective']:.6f}")
+        print(f"max violation  {out['max_violation']:.3g}")
+        print(table(constraint_rows(prob, e.g[0])))
+    return EXIT_OK

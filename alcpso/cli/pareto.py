@@ -1,0 +1,55 @@
+"""``alcpso pareto``: the time-jerk Pareto front into DIR/front.csv."""
+
+from __future__ import annotations
+
+from ..errors import InputError
+from .common import EXIT_OK, environment, table, to_json
+
+
+def add_parser(sub) -> None:
+    from ..solvers import METHODS
+
+    p = sub.add_parser("pareto", help="the time-jerk Pareto front (weighted sums and epsilon-constraints) "
+                       "into DIR/front.csv")
+    p.add_argument("--points", type=int, default=41, metavar="N",
+                   help="points of each scheme: N weightings K_T in [0, 1] and N time limits (default 41)")
+    p.add_argument("--method", default="sqp", metavar="M",
+                   help=f"solver of each point: {', '.join(METHODS)} (default sqp: SLSQP from starts built "
+                        "from the front's two ends)")
+    p.add_argument("--out", default="pareto", metavar="DIR", help="output folder (default: pareto)")
+    p.add_argument("--seed", type=int, help="seed of every random choice (default: [seeds] default)")
+    p.add_argument("--workers", type=int, metavar="W", help="processes (default: one per core; 1: this one)")
+    p.add_argument("--env", metavar="FILE", help="environment file (default: the repository's environment.toml)")
+    p.add_argument("--json", action="store_true", help="print a JSON summary instead of the table")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from pathlib import Path
+
+    from .. import pareto
+    from ..files import target
+    from ..study import processes
+
+    env = environment(args)
+    out = target(Path(args.out) / "front.csv", "--out")      # checked before the front is computed
+    pareto.check_points(args.points)
+    pareto.check_method(args.method)
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers must be at least 1, got {args.workers}")
+    with processes(args.workers) as pmap:
+        df = pareto.front(env, points=args.points, method=args.method, map=pmap, seed=args.seed)
+    front = pareto.nondominated(df)
+    written = pareto.write_front(df, out.path)
+    if args.json:
+        print(to_json({"front": str(written), "points": len(front), "computed": len(df),
+                       "infeasible": int((~df["feasible"]).sum()), "minimum_time": df.attrs["t_min"],
+                       "nfev": int(df["nfev"].sum()) + df.attrs["anchor_nfev"]}))
+    else:
+        rows = [["scheme", "k_t", "tau", "total_time", "jerk_integral", "max_violation"]]
+        rows += [[r.scheme, f"{r.k_t:g}", f"{r.tau:.4f}", f"{r.total_time:.4f}", f"{r.jerk_integral:.6g}",
+                  f"{r.max_violation:.2g}"] for r in front.itertuples()]
+        print(table(rows))
+        print(f"{len(front)} non-dominated of {len(df)} points ({int((~df['feasible']).sum())} infeasible); "
+              f"minimum time {df.attrs['t_min']:.6g} s; wrote {written}")
+    return EXIT_OK

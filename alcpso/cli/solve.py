@@ -1,0 +1,117 @@
+"""``alcpso solve``: optimise h, and write the sampled trajectory (``--csv``) and a recording (``--rrd``)."""
+
+from __future__ import annotations
+
+import math
+import sys
+
+from ..errors import InputError
+from .common import (EXIT_INFEASIBLE, EXIT_OK, add_env, add_objective, environment, heartbeat, problem,
+                     to_json)
+
+# What a sampled output may hold: beyond this many values the samples, their text and rerun's copy
+# would not fit in memory on an ordinary machine; the message says how to stay below it.
+MAX_SAMPLE_VALUES = 50_000_000
+
+
+def add_parser(sub) -> None:
+    from ..solvers import DEFAULT_METHOD, METHODS
+
+    p = sub.add_parser("solve", help="optimise h; exit 0 when feasible, 3 when not")
+    p.add_argument("--method", choices=METHODS, default=DEFAULT_METHOD,
+                   help=f"default: {DEFAULT_METHOD} (this package's choice for any task); alcpso: the paper's algorithm")
+    p.add_argument("--seed", type=int, help="seed of every random choice (default: [seeds] default)")
+    p.add_argument("--csv", metavar="OUT", help="write the sampled trajectory: t, q1, v1, a1, jerk1, ... "
+                   "('-': standard output)")
+    p.add_argument("--rrd", metavar="OUT", help="write a rerun recording of the trajectory and the arm "
+                   "(open it with: rerun OUT)")
+    p.add_argument("--rate", type=float, metavar="HZ", help="sampling rate of --csv and --rrd (default 100 Hz)")
+    add_env(p)
+    add_objective(p)
+    p.set_defaults(func=run)
+
+
+def check_samples(problem, rate_hz: float) -> None:
+    """Estimate the size of --csv/--rrd from the longest allowed trajectory (T_m) before allocating."""
+    tm = problem.limits.total_time_s
+    samples = math.floor(tm * rate_hz) + 2
+    values = samples * (1 + 4 * problem.joints)
+    if values > MAX_SAMPLE_VALUES:
+        most = MAX_SAMPLE_VALUES / (1 + 4 * problem.joints) / tm
+        raise InputError(f"--rate {rate_hz:g} Hz over up to T_m = {tm:g} s gives {samples:.3g} samples of "
+                         f"{1 + 4 * problem.joints} values, too many to hold in memory; use --rate <= {most:.3g}")
+
+
+def write_csv(out, trajectory, rate_hz: float, limits):
+    """Write the controller's file and check every sample written against every limit."""
+    from ..controllers import check_samples, write_csv
+
+    t, samples = write_csv(out, trajectory, rate_hz)
+    return check_samples(t, samples, limits)
+
+
+def run(args) -> int:
+    from ..environment import check_seed
+    from ..files import STDOUT, target
+    from ..solvers import solve
+
+    env = environment(args)
+    prob = problem(env, args)
+    if args.seed is not None:
+        check_seed(args.seed, "--seed")
+    if args.rate is not None and not (math.isfinite(args.rate) and args.rate > 0):
+        raise InputError(f"--rate must be a positive number of samples per second, got {args.rate:g}")
+    if args.rate is not None and args.csv is None and args.rrd is None:
+        raise InputError("--rate goes with --csv or --rrd")
+    rate = args.rate or 100.0
+    outputs = {name: target(path, name) for name, path in (("--csv", args.csv), ("--rrd", args.rrd))
+               if path is not None}                      # checked before the solve, not after it
+    if STDOUT in (args.csv, args.rrd) and (args.json or args.csv == args.rrd):
+        raise InputError("only one of --json, --csv -, --rrd - can write to standard output")
+    if len(outputs) == 2 and outputs["--csv"] == outputs["--rrd"]:
+        raise InputError("--csv and --rrd name the same file")
+    if outputs:
+        check_samples(prob, rate)
+    report = sys.stderr if STDOUT in (args.csv, args.rrd) else sys.stdout
+    with heartbeat(f"solve ({args.method or 'default'})"):
+        result = solve(prob, args.method, env, seed=args.seed)
+    csv_check = None
+    if args.csv is not None:
+        csv_check = write_csv(args.csv, prob.trajectory(result.h), rate, env.limits)
+    if args.rrd is not None:          # rerun is imported only here
+        from ..recording import record_result
+
+        record_result(args.rrd, prob, result, env, rate_hz=rate)
+    deviation = None
+    if env.robot is not None and env.path is not None:     # how far the tip strays from the path
+        from ..accuracy import from_environment as path_deviation
+
+        deviation = path_deviation(env, prob.trajectory(result.h))
+    if args.json:
+        out = {("kt" if k == "k_t" else k): v for k, v in result.record().items() if k != "message"}
+        if deviation is not None:
+            out["path_deviation_mm"] = deviation.summary()
+        if csv_check is not None:
+            out["csv_check"] = {"samples": csv_check.samples, "rate_hz": rate,
+                                "worst": csv_check.worst, "worst_ratio": csv_check.worst_ratio}
+        print(to_json(out))
+    else:
+        print(f"{result.method}: K_T = {result.k_t:g}, alpha = {result.alpha:g}, seed = {result.seed}", file=report)
+        print("h = " + ", ".join(f"{v:.4f}" for v in result.h), file=report)
+        print(f"objective {result.objective:.6f}, total time {result.total_time:.6f} s, "
+              f"jerk integral {result.jerk_integral:.6f}", file=report)
+        print(f"max violation {result.max_violation:.3g}, {result.nit} iterations, {result.nfev} evaluations, "
+              f"{result.wall_s:.3f} s", file=report)
+        print(result.message, file=report)
+        if deviation is not None:
+            print(f"path deviation max {deviation.max_mm:.4g} mm (t = {deviation.t_max_s:.4g} s, between plan "
+                  f"points {deviation.between[0]} and {deviation.between[1]}), RMS {deviation.rms_mm:.4g} mm",
+                  file=report)
+        if csv_check is not None:
+            print(f"csv {args.csv}: {csv_check.samples} samples at {rate:g} Hz, worst sample "
+                  f"{csv_check.worst} at {csv_check.worst_ratio:.6f} of its limit", file=report)
+    if not result.feasible:
+        print(f"alcpso: no feasible point found: max violation {result.max_violation:.3g} on "
+              f"{result.worst_constraint}", file=sys.stderr)
+        return EXIT_INFEASIBLE
+    return EXIT_OK
