@@ -13,7 +13,21 @@ FEASIBILITY_TOL = 1e-4  # max violation, in the constraint's own units, that sti
 
 @dataclass(frozen=True)
 class History:
-    """Convergence history: per CPSO/SQP iteration, and per multiplier (outer) update."""
+    """Convergence history, so that a notebook can plot how a run got where it ended.
+
+    Attributes
+    ----------
+    best_objective : ndarray, shape (iterations,)
+        Objective f of the best point after each CPSO or SQP iteration.
+    best_penalised : ndarray, shape (iterations,)
+        The merit the method minimised at that point (augmented Lagrangian, barrier, or f itself).
+    max_violation : ndarray, shape (iterations,)
+        Largest constraint value g of that point, in the constraint's own unit (<= 0 is feasible).
+    multipliers : ndarray, shape (outer, m)
+        Lagrange multipliers lambda after each outer (multiplier) update; empty for SQP.
+    penalties : ndarray, shape (outer, m)
+        Penalty factors r after each outer update; empty for SQP.
+    """
 
     best_objective: np.ndarray = field(default_factory=lambda: np.empty(0))   # (iterations,)
     best_penalised: np.ndarray = field(default_factory=lambda: np.empty(0))   # (iterations,)
@@ -24,6 +38,45 @@ class History:
 
 @dataclass(frozen=True)
 class Result:
+    """What every solver returns, whatever the method: one type to compare, save and plot.
+
+    Every number is re-evaluated by the problem at ``h`` (:meth:`at`), so that two methods' results
+    compare exactly alike.
+
+    Attributes
+    ----------
+    method : str
+        The method that produced it (``alcpso``, ``penalty``, ``sqp``, ``multistart``, ``recommended``).
+    h : ndarray, shape (n,)
+        The interval durations, in seconds.
+    objective : float
+        f(h) = K_T N sum(h) + alpha K_J sum of the squared jerk steps over h.
+    total_time : float
+        sum(h), in seconds.
+    jerk_integral : float
+        The jerk term without its weight: the integral of the squared jerk, summed over the joints.
+    g : ndarray, shape (m,)
+        Every constraint value, in its own unit (``constraint_names``); <= 0 is satisfied.
+    max_violation : float
+        max(0, max(g)).
+    feasible : bool
+        ``max_violation <= FEASIBILITY_TOL``.
+    nit, nfev : int
+        Iterations and objective evaluations (an exact value with its gradient counts 1 + n).
+    wall_s : float
+        Wall-clock time of the run, in seconds (the only field that differs between equal runs).
+    seed : int or None
+        Seed of every random choice of the run; None for a deterministic method.
+    k_t, alpha : float
+        The weighting and the elastic coefficient of the problem solved.
+    message : str
+        Why the run stopped, and the worst constraint when infeasible.
+    history : History
+        Convergence history.
+    constraint_names : tuple of str
+        Names of the entries of ``g``.
+    """
+
     method: str
     h: np.ndarray
     objective: float
