@@ -24,6 +24,7 @@ import numpy as np
 
 from alcpso import TimeJerkProblem, environment, pareto, resources, study
 from alcpso.files import write_text
+from alcpso.report.pareto import compare
 
 from common import load_average, log, machine, table
 
@@ -86,8 +87,8 @@ def main(argv=None) -> int:
                                 f"{sampled_excess(env, df):.2g}"])
             log(f"{name}: {a.points} + {a.points} points in {wall:.2f} s")
         t0 = time.perf_counter()
-        results = pareto.compare(tasks, a.points, "sqp", factors, a.best_points, pmap, pop_size=a.pop_size,
-                                 progress=log)
+        results = compare(tasks, a.points, "sqp", factors, a.best_points, pmap, pop_size=a.pop_size,
+                          progress=log)
         log(f"comparison in {time.perf_counter() - t0:.1f} s")
     for name, r in results.items():
         q = r["quality"].copy()

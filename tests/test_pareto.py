@@ -300,12 +300,12 @@ def test_minimum_time_beyond_tm_is_an_empty_front():
 
 @pytest.mark.parametrize("points", [1, 0, -3])
 def test_too_few_points(points):
-    with pytest.raises(InputError, match="--points"):
+    with pytest.raises(InputError, match="points must be a whole number >= 2"):
         pareto.front(small_env(), points=points, map=builtins.map)
 
 
 def test_unknown_method():
-    with pytest.raises(InputError, match="--method 'nope'"):
+    with pytest.raises(InputError, match="method 'nope' is not a solver"):
         pareto.front(small_env(), points=3, method="nope", map=builtins.map)
 
 

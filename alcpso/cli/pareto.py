@@ -2,39 +2,45 @@
 
 from __future__ import annotations
 
+import argparse
+from pathlib import Path
+
+from .. import pareto
 from ..errors import InputError
-from .common import EXIT_OK, environment, table, to_json
+from ..files import target
+from ..study import processes
+from .common import EXIT_OK, add_env, environment, table, to_json
+
+
+def _method(text: str) -> str:
+    """--method's value, checked by the library, so that a bad one reads as the library words it."""
+    try:
+        return pareto.check_method(text, "--method")
+    except InputError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
 
 
 def add_parser(sub) -> None:
-    from ..solvers import METHODS
-
     p = sub.add_parser("pareto", help="the time-jerk Pareto front (weighted sums and epsilon-constraints) "
                        "into DIR/front.csv")
-    p.add_argument("--points", type=int, default=41, metavar="N",
-                   help="points of each scheme: N weightings K_T in [0, 1] and N time limits (default 41)")
-    p.add_argument("--method", default="sqp", metavar="M",
-                   help=f"solver of each point: {', '.join(METHODS)} (default sqp: SLSQP from starts built "
-                        "from the front's two ends)")
+    p.add_argument("--points", type=int, default=pareto.DEFAULT_POINTS, metavar="N",
+                   help="points of each scheme: N weightings K_T in [0, 1] and N time limits "
+                        f"(default {pareto.DEFAULT_POINTS})")
+    p.add_argument("--method", type=_method, choices=pareto.METHODS, default="sqp", metavar="M",
+                   help=f"solver of each point: {', '.join(pareto.METHODS)} (default sqp: SLSQP from starts "
+                        "built from the front's two ends)")
     p.add_argument("--out", default="pareto", metavar="DIR", help="output folder (default: pareto)")
     p.add_argument("--seed", type=int, help="seed of every random choice (default: [seeds] default)")
     p.add_argument("--workers", type=int, metavar="W", help="processes (default: one per core; 1: this one)")
-    p.add_argument("--env", metavar="FILE", help="environment file (default: the repository's environment.toml)")
-    p.add_argument("--json", action="store_true", help="print a JSON summary instead of the table")
+    add_env(p, json_help="print a JSON summary instead of the table")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
-    from pathlib import Path
-
-    from .. import pareto
-    from ..files import target
-    from ..study import processes
-
     env = environment(args)
     out = target(Path(args.out) / "front.csv", "--out")      # checked before the front is computed
-    pareto.check_points(args.points)
-    pareto.check_method(args.method)
+    pareto.check_points(args.points, "--points")
+    pareto.check_method(args.method, "--method")
     if args.workers is not None and args.workers < 1:
         raise InputError(f"--workers must be at least 1, got {args.workers}")
     with processes(args.workers) as pmap:
