@@ -73,7 +73,7 @@ def limited(problem: TimeJerkProblem, tau: float, k_t: float = 0.0) -> TimeJerkP
 
 
 def check_method(method: str, name: str = "method") -> str:
-    """``method``, if a front point can be solved by it (one of METHODS); ``name`` is what it is reported as."""
+    """``method``, if a front point can be solved by it (one of METHODS); ``name``: what to report it as."""
     if method not in METHODS:
         raise InputError(f"{name} {method!r} is not a solver (choose one of {', '.join(METHODS)})")
     return method
@@ -203,14 +203,15 @@ def anchors(env: Environment, map: Callable = builtins.map, seed: int | None = N
     slow_starts = np.vstack([uniform, _random_starts(base, starts, seed + 1, lo_fraction)])
     jobs = [(fast, s) for s in fast_starts] + [(base, s) for s in slow_starts]
     runs = resolve(map(point, [p for p, _ in jobs], ["anchor"] * len(jobs), [s for _, s in jobs],
-                        ["sqp"] * len(jobs), [env] * len(jobs), [seed] * len(jobs)))
+                       ["sqp"] * len(jobs), [env] * len(jobs), [seed] * len(jobs)))
     h1, h0 = _best(runs[:len(fast_starts)]), _best(runs[len(fast_starts):])
     if not h1["feasible"]:
-        raise InputError(f"{env.source}: no trajectory within the velocity, acceleration and jerk limits was "
-                         f"found at any total time (max violation {h1['max_violation']:.3g}): the front is empty")
+        raise InputError(f"{env.source}: no trajectory within the velocity, acceleration and jerk limits "
+                         f"was found at any total time (max violation {h1['max_violation']:.3g}): "
+                         "the front is empty")
     if h1["total_time"] > t_m * (1 + 1e-9):
-        raise InputError(f"{env.source}: the minimum time {h1['total_time']:.6g} s exceeds [limits] total_time_s = "
-                         f"{t_m:g} s: the front is empty")
+        raise InputError(f"{env.source}: the minimum time {h1['total_time']:.6g} s exceeds [limits] "
+                         f"total_time_s = {t_m:g} s: the front is empty")
     return h1, h0
 
 
@@ -230,10 +231,12 @@ def _solve(jobs, method: str, env: Environment, seed: int, map: Callable) -> lis
     """
     if not jobs:
         return []
-    calls = [(i, s) for i, (_, _, starts) in enumerate(jobs) for s in (starts if method == "sqp" else starts[:1])]
+    calls = [(i, s) for i, (_, _, starts) in enumerate(jobs)
+             for s in (starts if method == "sqp" else starts[:1])]
     calls.sort(key=lambda c: -len(jobs[c[0]][2]))
     runs = resolve(map(point, [jobs[i][0] for i, _ in calls], [jobs[i][1] for i, _ in calls],
-                        [s for _, s in calls], [method] * len(calls), [env] * len(calls), [seed] * len(calls)))
+                       [s for _, s in calls], [method] * len(calls), [env] * len(calls),
+                       [seed] * len(calls)))
     by_point: dict[int, list] = {}
     for (i, _), r in zip(calls, runs):
         by_point.setdefault(i, []).append(r)
@@ -241,8 +244,8 @@ def _solve(jobs, method: str, env: Environment, seed: int, map: Callable) -> lis
 
 
 def front(env: Environment, points: int = DEFAULT_POINTS, method: str = "sqp", map: Callable | None = None,
-          seed: int | None = None, schemes: Iterable[str] = SCHEMES, progress: Callable[[str], None] | None = None,
-          anchor_records: tuple[dict, dict] | None = None):
+          seed: int | None = None, schemes: Iterable[str] = SCHEMES,
+          progress: Callable[[str], None] | None = None, anchor_records: tuple[dict, dict] | None = None):
     """Every point of both schemes: the weightings K_T from 0 to 1, then the time limits τ from the
     minimum time to T_m, dominated points included (``nondominated`` keeps the front). A quarter of
     the τ lie on ``tau_grid``; the rest follow in rounds, where the front found so far is coarsest
@@ -318,7 +321,8 @@ def front(env: Environment, points: int = DEFAULT_POINTS, method: str = "sqp", m
         jobs = []
     records += _solve(jobs, method, env, seed, map)
     # The weighted points by K_T, then the epsilon points by τ, whatever round found them.
-    records.sort(key=lambda r: (r["scheme"] != "weighted", r["k_t"] if r["scheme"] == "weighted" else r["tau"]))
+    records.sort(key=lambda r: (r["scheme"] != "weighted",
+                                r["k_t"] if r["scheme"] == "weighted" else r["tau"]))
     n = len(records)
     df = pd.DataFrame.from_records(records, columns=list(RECORD))
     df.attrs["anchor_nfev"] = int(a1["nfev"] + a0["nfev"])

@@ -16,7 +16,8 @@ from ..errors import InputError
 
 PARETO_EXTRA = 'NSGA-II needs pymoo: pip install "alcpso[pareto]"'
 DUPLICATE_RTOL = 1e-6      # points within this relative distance in both objectives are one point
-REFERENCE = (1.1, 1.1)   # the hypervolume's reference point, in indicator space: 10 % beyond the best-known nadir
+# The hypervolume's reference point, in indicator space: 10 % beyond the best-known nadir.
+REFERENCE = (1.1, 1.1)
 
 
 def require_pymoo() -> None:

@@ -13,7 +13,8 @@ from .indicators import nondominated
 
 # front.csv, in this order; k_t and tau are the weighting and the time limit of the problem each point
 # solved (epsilon points solve K_T = 0 at the limit tau; weighted ones K_T at the limit T_m).
-COLUMNS = ("scheme", "k_t", "tau", "total_time", "jerk_integral", "objective", "max_violation", "feasible", "h")
+COLUMNS = ("scheme", "k_t", "tau", "total_time", "jerk_integral", "objective", "max_violation", "feasible",
+           "h")
 
 
 def write_front(df, path: str | Path) -> Path:

@@ -78,8 +78,8 @@ def nsga2(env: Environment, evaluations: int, seed: int, pop_size: int = 100) ->
         def _do(self, problem, n_samples, random_state=None, **kwargs):
             return uniform_on_simplex(random_state, n_samples, n, p.limits.total_time_s, lo)
 
-    res = minimize(TimeJerk(), NSGA2(pop_size=int(pop_size), sampling=Simplex()), ("n_eval", int(evaluations)),
-                   seed=int(seed), verbose=False)
+    res = minimize(TimeJerk(), NSGA2(pop_size=int(pop_size), sampling=Simplex()),
+                   ("n_eval", int(evaluations)), seed=int(seed), verbose=False)
     X = np.empty((0, n)) if res.X is None else np.atleast_2d(res.X)
     e = p.evaluate(X) if len(X) else None
     ok = np.zeros(0, bool) if e is None else e.max_violation <= FEASIBILITY_TOL

@@ -1,4 +1,5 @@
-"""Figures and tables of the time-jerk Pareto front (notebook 11_pareto).
+"""Figures and tables of the time-jerk Pareto front (notebook 11_pareto), and ``compare``: ours
+against NSGA-II on several tasks, with the indicators' table (notebook 11 and benchmarks/pareto.py).
 
 The fronts are drawn in the plane the indicators measure: total time against log jerk integral.
 matplotlib and pandas are imported inside the functions (``import alcpso`` stays light).
@@ -15,8 +16,8 @@ import numpy as np
 
 from ..environment import Environment
 from ..errors import InputError
-from ..pareto import (DEFAULT_POINTS, PARETO_EXTRA, anchors, best_known_front, front, nondominated, nsga2, quality,
-                      require_pymoo, resolve)
+from ..pareto import (DEFAULT_POINTS, PARETO_EXTRA, anchors, best_known_front, front, nondominated, nsga2,
+                      quality, require_pymoo, resolve)
 
 
 def paper_points():
@@ -151,9 +152,10 @@ def compare(tasks: Mapping[str, Environment], points: int = DEFAULT_POINTS, meth
     task goes through ``map`` at once (each run is one call). The best-known front is the
     non-dominated union of everything computed for the task, and of a denser epsilon front of
     ``best_points`` points when given (so that our front is measured against more than its own
-    points; the quality table shows it too, without the anchors in its evaluations). Returns {task: dict} with ``front`` (all our points, a DataFrame), ``dense`` (or None),
-    ``nsga`` ({factor: record of ``nsga2``}), ``evaluations`` (ours: points and anchors),
-    ``best_known`` (T, J) and ``quality`` (``quality``'s table).
+    points; the quality table shows it too, without the anchors in its evaluations). Returns
+    {task: dict} with ``front`` (all our points, a DataFrame), ``dense`` (or None), ``nsga``
+    ({factor: record of ``nsga2``}), ``evaluations`` (ours: points and anchors), ``best_known``
+    (T, J) and ``quality`` (``quality``'s table).
 
     Examples
     --------
@@ -170,7 +172,8 @@ def compare(tasks: Mapping[str, Environment], points: int = DEFAULT_POINTS, meth
         df = front(env, points, method, map, s, progress=say, anchor_records=a)
         dense = None
         if best_points:
-            dense = front(env, best_points, "sqp", map, s, schemes=["epsilon"], progress=say, anchor_records=a)
+            dense = front(env, best_points, "sqp", map, s, schemes=["epsilon"], progress=say,
+                          anchor_records=a)
         out[name] = {"front": df, "dense": dense, "nsga": {}, "seed": s,
                      "evaluations": int(df["nfev"].sum()) + df.attrs["anchor_nfev"]}
     factors = [int(f) for f in nsga_factors]
@@ -198,8 +201,9 @@ def compare(tasks: Mapping[str, Environment], points: int = DEFAULT_POINTS, meth
             counts[f"NSGA-II {f}x"] = run["nfev"]
         if r["dense"] is not None:
             d = nondominated(r["dense"])
-            fronts[f"ours, {len(r['dense'])} epsilon points"] = (d["total_time"].to_numpy(), d["jerk_integral"].to_numpy())
-            counts[f"ours, {len(r['dense'])} epsilon points"] = int(r["dense"]["nfev"].sum())
+            label = f"ours, {len(r['dense'])} epsilon points"
+            fronts[label] = (d["total_time"].to_numpy(), d["jerk_integral"].to_numpy())
+            counts[label] = int(r["dense"]["nfev"].sum())
         pool = list(fronts.values())
         r["best_known"] = best_known_front(*pool)
         r["quality"] = None
