@@ -305,7 +305,7 @@ def run(env: Environment, job, per_interval: int = 2000) -> dict[str, Any]:
     >>> row["feasible"], row["error"], len(json.loads(row["trace"])) >= 1
     (True, '', True)
     """
-    from .study import COLUMNS, _one_line
+    from .study import COLUMNS, one_line
 
     row: dict[str, Any] = {"problem": job.problem, "method": job.method, "k_t": float(job.k_t),
                            "alpha": float(job.alpha), "seed": int(job.seed)}
@@ -330,7 +330,7 @@ def run(env: Environment, job, per_interval: int = 2000) -> dict[str, Any]:
         e = problem.evaluate(np.asarray(h, dtype=float)[None, :])
     except Exception as exc:  # noqa: BLE001 - a failing run is a row of the benchmark, as in a study
         return {**row, **{c: None for c in COLUMNS if c not in row}, "objective": math.nan, "feasible": False,
-                "h": "[]", "error": _one_line(exc), "trace": "[]"}
+                "h": "[]", "error": one_line(exc), "trace": "[]"}
     mv = float(e.max_violation[0])
     trace = [(min(a, nfev), b, c) for a, b, c in traced.trace] + [(nfev, wall, traced.best)]
     return {**row, "objective": float(e.objective[0]), "total_time": float(e.total_time[0]),

@@ -181,8 +181,8 @@ def read_best_known_rows() -> list[dict]:
         return list(csv.DictReader(line for line in f if not line.startswith("#")))
 
 
-def best_known() -> dict[tuple[str, float], float]:
-    """The best-known objective per (task, K_T), from ``data/problems/best_known.csv``.
+def best_known_objectives() -> dict[tuple[str, float], float]:
+    """The certified best-known objective per (task, K_T) of the suite, from ``data/problems/best_known.csv``.
 
     The file was made by a thorough multi-start SQP with exact gradients (its first line gives the
     command: ``benchmarks/best_known.py``), so benchmarks and tests never recompute it.
@@ -192,10 +192,10 @@ def best_known() -> dict[tuple[str, float], float]:
     dict
         {(task stem, K_T): objective}.
 
-    Example
-    -------
+    Examples
+    --------
     >>> from alcpso import problems
-    >>> round(problems.best_known()[("paper", 1.0)], 4)
+    >>> round(problems.best_known_objectives()[("paper", 1.0)], 4)
     79.7703
     """
     return {(r["task"], float(r["k_t"])): float(r["objective"]) for r in read_best_known_rows()}

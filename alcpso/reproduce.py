@@ -1,4 +1,4 @@
-"""``alcpso reproduce``: run the notebooks through papermill and write the paper's figures and tables.
+"""Run the notebooks through papermill and write the paper's figures and tables (``alcpso reproduce``).
 
 Every notebook writes its side files (figures, tables, runs, recordings) into one folder given as a
 parameter. The run writes into a fresh staging folder inside the output folder and moves its files
@@ -8,7 +8,7 @@ is kept in ``<out>/failed/`` and the message names the notebook and the cell.
 
 A run owns only what it wrote: the output folder's manifest (``MANIFEST``) lists every file that
 earlier runs put there, and a run replaces or removes those and nothing else. A file in the way that
-the manifest does not list (a user's own, a symlink, a device) stops the run with exit 2 before
+the manifest does not list (a user's own, a symlink, a device) stops the run with an InputError before
 anything is moved. A run interrupted by a signal removes its staging folder; one killed outright
 leaves it behind, and the next run removes it (its pid file names a process that is gone).
 """
@@ -21,12 +21,11 @@ import os
 import shutil
 import signal
 import stat
-import sys
 import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Iterator
+from typing import Callable, Iterator, Mapping
 
 from . import resources
 from .errors import InputError, NotebookFailed
@@ -67,8 +66,14 @@ NOTEBOOK_BUDGETS: dict[str, dict[str, dict]] = {
 }
 
 
+# What a check names each parameter by in its message (``alcpso reproduce`` passes its flags instead).
+NAMES = {"out": "out", "only": "only", "budget": "budget"}
+
+
 @dataclass(frozen=True)
 class Job:
+    """One notebook run of the plan: which notebook, its executed copy's name, and its parameters."""
+
     notebook: str                 # source notebook, without .ipynb
     output: str                   # executed copy, without .ipynb
     label: str                    # what the progress line shows
@@ -76,12 +81,16 @@ class Job:
 
 
 def plan(env_path: str | Path | None = None, budget: str = "full", only: str | None = None,
-         notebook_dir: Path | None = None) -> list[Job]:
-    """The notebook runs, in order: 03 once per weighting of [objective] k_t, the others once."""
+         notebook_dir: Path | None = None, names: Mapping[str, str] | None = None) -> list[Job]:
+    """The notebook runs, in order: 03 once per weighting of [objective] k_t, the others once.
+
+    ``names`` is what a bad value is reported under, per parameter (default NAMES).
+    """
     from . import environment
 
+    n = {**NAMES, **(names or {})}
     if budget not in BUDGETS:
-        raise InputError(f"--budget must be one of {', '.join(BUDGETS)}, got {budget!r}")
+        raise InputError(f"{n['budget']} must be one of {', '.join(BUDGETS)}, got {budget!r}")
     notebook_dir = Path(notebook_dir or NOTEBOOK_DIR)
     env_file = Path(env_path).resolve() if env_path is not None else environment.default_path()
     env = environment.load(env_file)                       # a bad file fails here, before any kernel starts
@@ -98,7 +107,7 @@ def plan(env_path: str | Path | None = None, budget: str = "full", only: str | N
     if only is not None:
         chosen = [j for j in jobs if _matches(j, only)]
         if not chosen:
-            raise InputError(f"--only {only!r} matches no notebook (choose from {', '.join(NOTEBOOKS)}, "
+            raise InputError(f"{n['only']} {only!r} matches no notebook (choose from {', '.join(NOTEBOOKS)}, "
                              "their number, or an executed name such as 03_alcpso_kt_0.8)")
         if any(j.notebook in SUMMARISED for j in chosen):     # keep the summary in step with the runs
             chosen += [j for j in jobs if j.notebook == "06_summary"]
@@ -111,7 +120,7 @@ def plan(env_path: str | Path | None = None, budget: str = "full", only: str | N
 
 
 def _matches(job: Job, only: str) -> bool:
-    """--only 03, --only 3, --only alcpso, --only 03_alcpso or --only 03_alcpso_kt_0.8."""
+    """only 03, 3, alcpso, 03_alcpso or 03_alcpso_kt_0.8."""
     key = only.strip().removesuffix(".ipynb")
     number, _, rest = job.notebook.partition("_")
     return key in (job.notebook, job.output, rest) or (key.isdigit() and int(key) == int(number))
@@ -119,7 +128,7 @@ def _matches(job: Job, only: str) -> bool:
 
 def run(out: str | Path = "reports", only: str | None = None, budget: str = "full",
         env_path: str | Path | None = None, notebook_dir: Path | None = None,
-        log: Callable[[str], None] | None = None) -> Path:
+        log: Callable[[str], None] | None = None, names: Mapping[str, str] | None = None) -> Path:
     """Execute the plan into a staging folder, convert to HTML, then move the results into ``out``.
 
     Parameters
@@ -132,6 +141,8 @@ def run(out: str | Path = "reports", only: str | None = None, budget: str = "ful
         ``quick`` merges the small solver budget of ``BUDGETS`` over the environment's settings.
     env_path : path, optional
         The environment file (default: the embedded one).
+    names : mapping, optional
+        What a bad value is reported under, per parameter (default NAMES; the CLI passes its flags).
 
     Returns
     -------
@@ -145,12 +156,13 @@ def run(out: str | Path = "reports", only: str | None = None, budget: str = "ful
     """
     log = log or (lambda line: print(line, flush=True))
     notebook_dir = Path(notebook_dir or NOTEBOOK_DIR)
-    jobs = plan(env_path, budget, only, notebook_dir)
-    out = check_out(out)
-    owned = _read_manifest(out)
+    name = {**NAMES, **(names or {})}["out"]
+    jobs = plan(env_path, budget, only, notebook_dir, names)
+    out = check_out(out, name)
+    owned = _read_manifest(out, name)
     for job in jobs:                 # the files every run writes: a user's file in the way stops it now
         for suffix in (".ipynb", ".html"):
-            _check_free(out, f"notebooks/{job.output}{suffix}", owned)
+            _check_free(out, f"notebooks/{job.output}{suffix}", owned, name)
     _remove_stale_staging(out)
     started = time.perf_counter()
     with _staging(out) as staging:
@@ -173,39 +185,42 @@ def run(out: str | Path = "reports", only: str | None = None, budget: str = "ful
         for nb in sorted((staging / "notebooks").glob("*.ipynb")):
             _html(nb)
         log(f"HTML copies {' ' * 26} {time.perf_counter() - t0:6.1f} s")
-        _swap(staging, out, owned)
+        _swap(staging, out, owned, name)
     log(f"reports in {out}/ ({time.perf_counter() - started:.1f} s in all)")
     return out
 
 
-def check_out(out: str | Path) -> Path:
-    """The output folder, created if missing; refused where it would mix with the package's sources."""
+def check_out(out: str | Path, name: str = "out") -> Path:
+    """The output folder, created if missing; refused where it would mix with the package's sources.
+
+    ``name`` is what the messages call it (``alcpso reproduce`` passes ``--out``).
+    """
     text = os.fspath(out)
     if not text.strip():
-        raise InputError("--out: the output folder is empty")
+        raise InputError(f"{name}: the output folder is empty")
     out = Path(text)
     real = Path(os.path.realpath(out))
     for name, source in (("package", resources.path()), ("notebooks", resources.notebooks()),
                          ("data", resources.data())):
         source = Path(os.path.realpath(source))
         if real == source or source in real.parents:
-            raise InputError(f"--out {out}: is inside the {name} sources ({source}); choose a folder of "
+            raise InputError(f"{name} {out}: is inside the {name} sources ({source}); choose a folder of "
                              "your own, such as reports")
     if os.path.realpath(real / "notebooks") == os.path.realpath(resources.notebooks()):
-        raise InputError(f"--out {out}: its notebooks/ folder holds the source notebooks; choose another folder")
+        raise InputError(f"{name} {out}: its notebooks/ folder holds the source notebooks; choose another folder")
     try:
         out.mkdir(parents=True, exist_ok=True)
     except FileExistsError:
-        raise InputError(f"--out {out}: exists and is not a folder") from None
+        raise InputError(f"{name} {out}: exists and is not a folder") from None
     except NotADirectoryError:
-        raise InputError(f"--out {out}: a part of the path is a file, not a folder") from None
+        raise InputError(f"{name} {out}: a part of the path is a file, not a folder") from None
     except OSError as e:
-        raise InputError(f"--out {out}: cannot create the folder ({e.strerror})") from None
-    check_folder(out, "--out")
+        raise InputError(f"{name} {out}: cannot create the folder ({e.strerror})") from None
+    check_folder(out, name)
     return out
 
 
-def _read_manifest(out: Path) -> dict[str, list[str]]:
+def _read_manifest(out: Path, name: str = "out") -> dict[str, list[str]]:
     path = out / MANIFEST
     if not path.exists():
         return {"files": [], "failed": []}
@@ -213,7 +228,7 @@ def _read_manifest(out: Path) -> dict[str, list[str]]:
         data = json.loads(path.read_text(encoding="utf-8"))
         return {"files": [str(f) for f in data["files"]], "failed": [str(f) for f in data.get("failed", [])]}
     except (OSError, ValueError, KeyError, TypeError):
-        raise InputError(f"--out {out}: its manifest {MANIFEST} is unreadable; move it away (the files it "
+        raise InputError(f"{name} {out}: its manifest {MANIFEST} is unreadable; move it away (the files it "
                          "listed are then left alone) or choose another folder") from None
 
 
@@ -234,16 +249,16 @@ def _ours(out: Path, rel: str, owned: dict[str, list[str]]) -> bool:
     return stat.S_ISREG(st.st_mode) and (rel in owned["files"] or rel in owned["failed"])
 
 
-def _check_free(out: Path, rel: str, owned: dict[str, list[str]]) -> None:
+def _check_free(out: Path, rel: str, owned: dict[str, list[str]], name: str = "out") -> None:
     """``rel`` may be written: nothing is there, or what is there is ours; its folders are folders."""
     path = out / rel
     for parent in reversed(Path(rel).parents[:-1]):
         p = out / parent
         if p.is_symlink() or (p.exists() and not p.is_dir()):
-            raise InputError(f"--out {out}: {parent} is in the way (not a folder this command made); "
+            raise InputError(f"{name} {out}: {parent} is in the way (not a folder this command made); "
                              "move it away or choose another folder")
     if (path.exists() or path.is_symlink()) and not _ours(out, rel, owned):
-        raise InputError(f"--out {out}: {rel} is not a file that alcpso reproduce wrote; move it away or "
+        raise InputError(f"{name} {out}: {rel} is not a file that alcpso reproduce wrote; move it away or "
                          "choose another folder (a run never replaces a file it did not write)")
 
 
@@ -318,12 +333,12 @@ def _copy(src: Path, dst: Path) -> None:
         shutil.copy2(src, dst)
 
 
-def _swap(staging: Path, out: Path, owned: dict[str, list[str]]) -> None:
+def _swap(staging: Path, out: Path, owned: dict[str, list[str]], name: str = "out") -> None:
     """Move the staged files into ``out``, replacing only files of earlier runs; then drop the earlier
     files that this run did not write again, and an earlier failure's copy."""
     new = _files(staging)
     for rel in new:
-        _check_free(out, rel, owned)                 # nothing has moved yet: a refusal loses nothing
+        _check_free(out, rel, owned, name)           # nothing has moved yet: a refusal loses nothing
     old = Path(tempfile.mkdtemp(prefix=".old-", dir=out))
     try:
         for rel in new:
@@ -370,17 +385,4 @@ def _keep_failed(staging: Path, out: Path, owned: dict[str, list[str]]) -> Path:
         failed.append(dest)
     _write_manifest(out, {"files": owned["files"], "failed": failed})
     return kept
-
-
-def main(out: str, only: str | None, budget: str, env_path: str | None) -> int:
-    """The CLI's entry: 0 when every notebook ran, 1 when one failed (the message says which)."""
-    try:
-        run(out, only=only, budget=budget, env_path=env_path)
-    except NotebookFailed as e:
-        print(f"alcpso: reproduce: {e}", file=sys.stderr)
-        return 1
-    except SystemExit as e:            # SIGTERM or SIGHUP: the staging folder is gone already
-        print("alcpso: reproduce: stopped by a signal; the earlier reports are as they were", file=sys.stderr)
-        return int(e.code or 1)
-    return 0
 

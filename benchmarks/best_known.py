@@ -37,7 +37,8 @@ STRICT = 1e-7
 FIELDS = ["task", "k_t", "objective", "total_time", "jerk_integral", "max_violation", "starts", "h"]
 
 
-def best_known(name: str, k_t: float, starts: int, seed: int) -> dict:
+def certify(name: str, k_t: float, starts: int, seed: int) -> dict:
+    """The best strictly feasible point of a thorough multi-start SLSQP on one (task, K_T): its CSV row."""
     env = problems.task(name)
     p = TimeJerkProblem.from_environment(env, k_t=k_t)
     settings = replace(env.sqp, gradient="exact", screen=0.0, starts=starts)
@@ -70,7 +71,7 @@ def main(argv=None) -> int:
     for name in only:
         for k_t in K_T:
             t0 = time.perf_counter()
-            rows[(name, k_t)] = best_known(name, k_t, args.starts, args.seed)
+            rows[(name, k_t)] = certify(name, k_t, args.starts, args.seed)
             log(f"{name} K_T={k_t:g}: f = {rows[(name, k_t)]['objective']} ({time.perf_counter() - t0:.1f} s)")
     out = io.StringIO()
     out.write(f"# made by: .venv/bin/python benchmarks/best_known.py --starts {args.starts} --seed {args.seed}\n")

@@ -114,9 +114,8 @@ def run_multistart(problem: TimeJerkProblem, env: Environment, seed: int, budget
         spent += r.nfev
         wall += dt
         kept += 1
-        key = (not r.feasible, r.objective if r.feasible else r.max_violation)
-        if best is None or key < best[0]:
-            best = (key, r.h)
+        if best is None or r.rank < best[0]:
+            best = (r.rank, r.h)
         if spent >= budget:
             break
         e = rng.exponential(size=n + 1)            # row by row: the same numbers as one (S, n + 1) draw
@@ -125,7 +124,7 @@ def run_multistart(problem: TimeJerkProblem, env: Environment, seed: int, budget
     return _judge(problem, best[1], "multi-start SLSQP", problem.k_t, seed, wall, spent, budget, note=note)
 
 
-def best_known(problem: TimeJerkProblem, env: Environment, seed: int) -> Run:
+def multistart_reference(problem: TimeJerkProblem, env: Environment, seed: int) -> Run:
     """Multi-start SLSQP with the environment's own start count: the reference every method is measured by."""
     t0 = time.perf_counter()
     r = solve(problem, "multistart", env, seed=seed)

@@ -95,12 +95,12 @@ def run(a, methods) -> int:
     k_ts = list(env.objective.k_t)
     seeds = study.seeds(env, a.seeds)
     t0 = time.perf_counter()
-    best, _ = study.best_known(env, k_ts)                      # multi-start SQP of this environment
+    best, _ = report.best_objectives(env, k_ts)                    # multi-start SQP of this environment
     log(f"best-known (multi-start SQP) for {len(k_ts)} weightings: {time.perf_counter() - t0:.1f} s")
     with study.processes(a.jobs) as pmap:
         runs = study.robustness(env, methods, k_ts, seeds, map=pmap, progress=log)
-    paper = study.paper_objectives() if a.problem == "paper" else {}
-    summary = study.summarise(runs, paper, best)
+    paper = report.paper_objectives() if a.problem == "paper" else {}
+    summary = report.summarise(runs, paper, best)
     nit = runs.groupby(["method", "k_t"])["nit"].median()
     summary["nit median"] = nit.rename_axis(summary.index.names).round().astype(int)   # aligned on (method, K_T)
     shown = summary.reset_index(level="method")

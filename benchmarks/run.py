@@ -27,7 +27,7 @@ from pathlib import Path
 from alcpso.environment import load
 from alcpso.files import write_text
 from alcpso.problem import TimeJerkProblem
-from alcpso.study import gap_percent
+from alcpso.solvers.result import gap_percent
 
 import peers
 import table2
@@ -342,7 +342,7 @@ def main(argv: list[str] | None = None) -> int:
     t2 = table2.run(env, seed, repeats=repeats)
 
     log("best-known optima (multi-start SLSQP) for every weighting")
-    refs = {k: peers.best_known(TimeJerkProblem.from_environment(env, k_t=k), env, seed)
+    refs = {k: peers.multistart_reference(TimeJerkProblem.from_environment(env, k_t=k), env, seed)
             for k in dict.fromkeys(list(env.objective.k_t) + list(args.kt))}
 
     log("section 3: evaluate throughput")

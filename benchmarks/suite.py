@@ -27,7 +27,7 @@ import numpy as np
 
 from alcpso import files, problems
 from alcpso.problem import TimeJerkProblem
-from alcpso.study import gap_percent
+from alcpso.solvers.result import gap_percent
 from alcpso.solvers import solve
 from alcpso.solvers.result import FEASIBILITY_TOL
 from alcpso.solvers.recommended import polish_count
@@ -41,7 +41,7 @@ WALL_TARGET = {"paper": 0.5, "circle_49": 2.0}
 
 def grid(names):
     """Every (task, K_T) of the benchmark: (name, env, k_t, problem, best-known f from data/problems)."""
-    bk = problems.best_known()
+    bk = problems.best_known_objectives()
     for name in names:
         env = problems.task(name)
         for k_t in K_T:

@@ -81,7 +81,7 @@ def test_hits_success_and_profiles_on_hand_made_runs():
         ("b", "y", 1.0, 1, 10.0, True, "[[40, 0.2, 10.0]]"),
         ("b", "z", 1.0, 1, 10.0, True, "[[80, 0.05, 10.0]]"),
     ])
-    best = suite.best_known(runs, reference="/nonexistent")
+    best = suite.best_known_frame(runs, reference="/nonexistent")
     assert best.loc[("a", 1.0), "f"] == 100.0 and best.loc[("a", 1.0), "source"] == "this benchmark (x)"
     h = suite.hits(runs, best, [1e-2, 1e-3, 1e-4])
     x = h[(h["problem"] == "a") & (h["method"] == "x")].set_index("precision")
@@ -98,7 +98,7 @@ def test_hits_success_and_profiles_on_hand_made_runs():
     assert ratio.loc[("b", 1.0, 1)].tolist() == [1.0, 8.0, 16.0]
     sec = suite.profile(h, "seconds", 1e-3)
     assert sec.loc[("b", 1.0, 1)].tolist() == [2.0, 4.0, 1.0]
-    a = suite.best_known(runs.assign(objective=runs["objective"]), reference=None)
+    a = suite.best_known_frame(runs.assign(objective=runs["objective"]), reference=None)
     assert len(a) == 2
     suite.ecdf_figure(h), suite.profile_figure(h)
 
@@ -106,7 +106,7 @@ def test_hits_success_and_profiles_on_hand_made_runs():
 def test_best_known_takes_a_lower_reference(tmp_path):
     runs = frame([("a", "x", 1.0, 1, 100.0, True, "[]")])
     (tmp_path / "best.csv").write_text("# made by hand\ntask,k_t,objective\na,1.0,99.0\nb,1.0,5.0\n")
-    best = suite.best_known(runs, reference=tmp_path / "best.csv")
+    best = suite.best_known_frame(runs, reference=tmp_path / "best.csv")
     assert best.loc[("a", 1.0), "f"] == 99.0 and best.loc[("a", 1.0), "source"] == "data/problems/best_known.csv"
     assert ("b", 1.0) not in best.index                          # only the pairs that were run
 

@@ -69,7 +69,7 @@ def test_a_random_task_file_round_trips_through_toml(tmp_path):
 
 
 def test_best_known_covers_every_suite_task_and_weighting_and_is_feasible():
-    bk = problems.best_known()
+    bk = problems.best_known_objectives()
     rows = {(r["task"], float(r["k_t"])): r for r in problems.read_best_known_rows()}
     for path in problems.suite():
         env = problems.task(path.stem)

@@ -24,7 +24,7 @@ def small(env):
 @pytest.mark.parametrize("name", [p.stem for p in problems.suite()])
 def test_feasible_and_within_a_tenth_of_a_percent_of_the_best_known_on_every_suite_task(name):
     env = small(problems.task(name))
-    bk = problems.best_known()
+    bk = problems.best_known_objectives()
     for k_t in (1.0, 0.5, 0.0):
         r = solve(TimeJerkProblem.from_environment(env, k_t=k_t), env=env, seed=1)
         assert r.method == "recommended" and r.feasible and r.max_violation <= 1e-4
@@ -53,7 +53,7 @@ def test_cli_solve_without_method_runs_the_recommended_solver(cli):
     assert code == 0, err
     res = json.loads(out)
     assert res["method"] == "recommended" and res["feasible"]
-    assert res["objective"] == pytest.approx(problems.best_known()[("paper", 1.0)], rel=1e-4)
+    assert res["objective"] == pytest.approx(problems.best_known_objectives()[("paper", 1.0)], rel=1e-4)
     code, out, _ = cli("solve", "--kt", "0.5", "--method", "alcpso", "--json")
     assert code == 0 and json.loads(out)["method"] == "alcpso"
 

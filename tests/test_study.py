@@ -66,7 +66,7 @@ def test_summarise_counts_on_a_hand_made_frame():
         ("alcpso", 0.5, 5.0, False), ("penalty", 1.0, 10.5, True)]
     df = pd.DataFrame([{"method": m, "k_t": k, "seed": i, "objective": f, "feasible": ok, "wall_s": 0.1 * i,
                         "h": [1.0]} for i, (m, k, f, ok) in enumerate(rows)])
-    s = study.summarise(df, {"alcpso": {1.0: 12.0, 0.5: 6.0}}, {1.0: 10.0, 0.5: 5.0})
+    s = report.summarise(df, {"alcpso": {1.0: 12.0, 0.5: 6.0}}, {1.0: 10.0, 0.5: 5.0})
     assert list(s.index) == [("alcpso", 1.0), ("alcpso", 0.5), ("penalty", 1.0)]
     a = s.loc[("alcpso", 1.0)]
     assert (a["runs"], a["feasible"], a["<= paper"]) == (4, 3, 2)
@@ -85,7 +85,7 @@ def test_seeds_flat_and_paper(env):
     flat = study.flat(df)
     assert list(flat.columns) == ["method", "h1", "h2"]
     pd.testing.assert_frame_equal(study.unflat(flat), df)
-    paper = study.paper_objectives()
+    paper = report.paper_objectives()
     assert paper["alcpso"][0.8] == 106.508 and set(paper["penalty"]) == {1.0, 0.0}
 
 
@@ -94,7 +94,7 @@ def test_best_known_reads_the_runs_and_computes_what_is_missing(env, tmp_path):
     from alcpso.solvers import solve
 
     report.save_run(tmp_path / "runs" / "sqp_kt_1.json", solve(p, "sqp", env))
-    best, source = study.best_known(env, [1.0, 0.0], tmp_path / "runs")
+    best, source = report.best_objectives(env, [1.0, 0.0], tmp_path / "runs")
     assert source == {1.0: "runs/ (sqp)", 0.0: "multistart (computed here)"}
     assert best[1.0] == report.load_run(tmp_path / "runs" / "sqp_kt_1.json")["objective"]
     assert best[0.0] == study.run(env, "multistart", 0.0, env.seeds.default)["objective"]

@@ -20,6 +20,7 @@ import pandas as pd
 import pytest
 
 from alcpso import cli, study
+from alcpso.cli import study as cli_study
 from alcpso.environment import load
 from alcpso.problem import TimeJerkProblem
 
@@ -190,7 +191,7 @@ def test_a_raising_run_is_a_row_with_its_error_and_resume_runs_it_again(tasks, t
         return solve(problem, method, env, seed=seed)
 
     monkeypatch.setattr(alcpso.solvers, "solve", flaky)
-    code = study.command(tasks[:1], "alcpso,sqp", "1", 2, str(tmp_path), scheduler=None)
+    code = cli_study.command(tasks[:1], "alcpso,sqp", "1", 2, str(tmp_path), scheduler=None)
     assert code == 1 and "1 raised" in capsys.readouterr().err
     t = study.read(tmp_path)
     bad = t[t["error"] != ""]
@@ -199,7 +200,7 @@ def test_a_raising_run_is_a_row_with_its_error_and_resume_runs_it_again(tasks, t
     assert bad["objective"].isna().all() and not bad["feasible"].any() and bad["nfev"].isna().all()
     assert t.loc[t["error"] == "", "feasible"].all()
     monkeypatch.setattr(alcpso.solvers, "solve", solve)
-    assert study.command(tasks[:1], "alcpso,sqp", "1", 2, str(tmp_path), scheduler=None, resume=True) == 0
+    assert cli_study.command(tasks[:1], "alcpso,sqp", "1", 2, str(tmp_path), scheduler=None, resume=True) == 0
     err = capsys.readouterr().err
     assert "study: 1 run on this process (3 already in" in err
     fixed = study.read(tmp_path)
@@ -229,7 +230,7 @@ def earlier(tasks, tmp_path):
 ])
 def test_bad_input_is_one_line_exit_2_and_the_earlier_table_stays(tasks, earlier, capsys, monkeypatch,
                                                                   change, needle):
-    monkeypatch.setattr(study, "CONNECT_TIMEOUT_S", 2.0)
+    monkeypatch.setattr(study.executors, "CONNECT_TIMEOUT_S", 2.0)
     args = {"--env": tasks[0], "--methods": "sqp", "--kt": "1", "--seeds": "1", "--out": str(earlier),
             "--scheduler": "local", **change}
     if args["--scheduler"] == "UNREACHABLE":

@@ -2,6 +2,13 @@
 
 from __future__ import annotations
 
+import sys
+from pathlib import Path
+from typing import Sequence
+
+from ..errors import InputError
+from .common import EXIT_INTERRUPTED, EXIT_OK
+
 
 def add_parser(sub) -> None:
     from ..solvers import METHODS
@@ -21,8 +28,55 @@ def add_parser(sub) -> None:
     p.set_defaults(func=run)
 
 
-def run(args) -> int:
-    from .. import study
+# What the library's checks call each parameter, on this command line.
+FLAGS = {"tasks": "--env", "methods": "--methods", "k_ts": "--kt", "seeds": "--seeds", "alpha": "--alpha",
+         "scheduler": "--scheduler", "out": "--out", "resume": "--resume"}
 
-    return study.command(args.env, args.methods, args.kt, args.seeds, args.out, alpha=args.alpha,
-                         scheduler=args.scheduler, resume=args.resume)
+
+def run(args) -> int:
+    return command(args.env, args.methods, args.kt, args.seeds, args.out, alpha=args.alpha,
+                   scheduler=args.scheduler, resume=args.resume)
+
+
+def command(env_files: Sequence[str], methods: str, k_ts: str, seeds: int, out: str, alpha: float | None = None,
+            scheduler: str | None = "local", resume: bool = False) -> int:
+    """``alcpso study``: 0 when every run of the grid gave a result, 1 when one raised (its row says why).
+
+    Every input is checked, every file loaded and the scheduler reached before the first run.
+    """
+    from .. import environment
+    from ..study import CSV, TABLE, study
+
+    tasks = {}
+    for f in env_files:
+        env = environment.load(f)
+        name = Path(f).stem
+        if name in tasks:
+            raise InputError(f"--env {f}: another --env file has the stem {name!r} too (the problem column "
+                             "names a task by its file's stem)")
+        tasks[name] = env
+    try:
+        table = study(tasks, _names(methods, "--methods"), [_number(k, "--kt") for k in _names(k_ts, "--kt")],
+                      seeds, alpha=alpha, out=out, scheduler=scheduler, resume=resume, names=FLAGS)
+    except KeyboardInterrupt:
+        print(f"study: interrupted; the finished runs are in {Path(out) / TABLE} (--resume runs the rest)",
+              file=sys.stderr)
+        return EXIT_INTERRUPTED
+    failed = table[table["error"] != ""]
+    print(f"study: {len(table)} run{'s' if len(table) != 1 else ''} in {Path(out) / TABLE} and {Path(out) / CSV}"
+          + (f"; {len(failed)} raised (see their error column)" if len(failed) else ""), file=sys.stderr)
+    return 1 if len(failed) else EXIT_OK
+
+
+def _names(text: str, flag: str) -> list[str]:
+    items = [t.strip() for t in text.split(",") if t.strip()]
+    if not items:
+        raise InputError(f"{flag} needs at least one value")
+    return items
+
+
+def _number(text: str, flag: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise InputError(f"{flag} must be comma-separated numbers, got {text!r}") from None

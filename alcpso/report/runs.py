@@ -57,7 +57,7 @@ def gather_runs(runs_dir: str | Path, k_t_values) -> dict[str, Any]:
 def best_runs(runs: Mapping[str, Any]):
     """Per weighting, the feasible run with the lowest f over all methods, which is the best-known
     optimum of this output folder: (table, {label: method}); the table is None where no run is feasible.
-    (``study.best_known`` gives the same f per weighting, computing it where no run is there.)"""
+    (``best_objectives`` gives the same f per weighting, computing it where no run is there.)"""
     labels = sorted({c for t in runs.values() for c in t.columns}, key=lambda c: -kt_value(c))
     cols, found_by = [], {}
     for label in labels:

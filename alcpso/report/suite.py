@@ -71,22 +71,22 @@ def tasks(names: Sequence[str] | None = None, overrides: Mapping[str, Mapping[st
     return {n: load_environment(files[n], overrides or {}) for n in chosen}
 
 
-def best_known(runs, reference: str | Path | None = None) -> "Any":
-    """Best-known f per (problem, k_t): the lowest of the reference's (``alcpso.problems.best_known()``,
-    from ``data/problems/best_known.csv``, when it has the pair) and the feasible runs here, with
-    where it came from.
+def best_known_frame(runs, reference: str | Path | None = None) -> "Any":
+    """Best-known f per (problem, k_t), the frame that ``hits`` measures against: the lowest of the
+    reference's (``alcpso.problems.best_known_objectives()``, from ``data/problems/best_known.csv``,
+    when it has the pair) and the feasible runs here, with where it came from.
 
     Returns
     -------
     pandas.DataFrame indexed by (problem, k_t) with columns ``f`` and ``source``.
 
-    Example
-    -------
+    Examples
+    --------
     >>> import pandas as pd
     >>> from alcpso.report import suite
     >>> runs = pd.DataFrame({"problem": ["a", "a"], "method": ["x", "y"], "k_t": [1.0, 1.0],
     ...                      "objective": [2.0, 1.5], "feasible": [True, False]})
-    >>> float(suite.best_known(runs, reference="/nonexistent").loc[("a", 1.0), "f"])
+    >>> float(suite.best_known_frame(runs, reference="/nonexistent").loc[("a", 1.0), "f"])
     2.0
     """
     import pandas as pd
@@ -105,13 +105,13 @@ def best_known(runs, reference: str | Path | None = None) -> "Any":
 
 
 def _reference(path) -> dict[tuple[str, float], float]:
-    """{(problem, k_t): f}: ``alcpso.problems.best_known()`` (path None), or a CSV with columns
+    """{(problem, k_t): f}: ``alcpso.problems.best_known_objectives()`` (path None), or a CSV with columns
     task (or problem), k_t and objective; {} when there is none."""
     if path is None:
         from .. import problems
 
         try:
-            return problems.best_known()
+            return problems.best_known_objectives()
         except Exception:  # noqa: BLE001 - no reference file shipped: the runs here are the reference
             return {}
     import pandas as pd
@@ -136,7 +136,7 @@ def hits(runs, best, precisions: Sequence[float] = PRECISIONS):
     >>> from alcpso.report import suite
     >>> runs = pd.DataFrame({"problem": ["a"], "method": ["x"], "k_t": [1.0], "seed": [1],
     ...                      "objective": [1.0], "feasible": [True], "trace": ["[[10, 0.5, 1.5], [40, 2.0, 1.0]]"]})
-    >>> best = suite.best_known(runs, reference="/nonexistent")
+    >>> best = suite.best_known_frame(runs, reference="/nonexistent")
     >>> suite.hits(runs, best, [1e-2, 0.6])[["precision", "nfev", "seconds"]].values.tolist()
     [[0.01, 40.0, 2.0], [0.6, 10.0, 0.5]]
     """
@@ -166,7 +166,7 @@ def success(runs, best, precision: float = 1e-3):
     >>> from alcpso.report import suite
     >>> runs = pd.DataFrame({"problem": ["a", "a"], "method": ["x", "x"], "k_t": [1.0, 1.0],
     ...                      "objective": [1.0, 1.5], "feasible": [True, True]})
-    >>> float(suite.success(runs, suite.best_known(runs, reference="/nonexistent")).at["x", "all"])
+    >>> float(suite.success(runs, suite.best_known_frame(runs, reference="/nonexistent")).at["x", "all"])
     0.5
     """
     ok = _solved(runs, best, precision)

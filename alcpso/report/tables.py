@@ -11,8 +11,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from .. import environment as _environment
-from ..solvers.result import FEASIBILITY_TOL
-from ..study import gap_percent
+from ..solvers.result import FEASIBILITY_TOL, gap_percent
 
 
 def kt_label(k_t: float) -> str:

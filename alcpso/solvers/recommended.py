@@ -30,7 +30,7 @@ from threadpoolctl import threadpool_limits
 
 from ..environment import RecommendedSettings, SQPSettings
 from ..problem import TimeJerkProblem
-from .result import FEASIBILITY_TOL, Result
+from .result import FEASIBILITY_TOL, Result, rank
 from .space import FeasibleSampler
 from .sqp import _history, run_starts
 
@@ -102,11 +102,11 @@ def recommended(problem: TimeJerkProblem, settings: RecommendedSettings, sqp_set
         runs = run_starts(problem, sqp_settings, np.array(starts))
     ex = problem.evaluate(np.array([r.x for r in runs]))
     ok = ex.max_violation <= FEASIBILITY_TOL
-    # Strictly feasible results first: an unconverged run may end a little outside (within the 1e-4
-    # tolerance) with a slightly lower f; it wins only if no run satisfies the limits.
-    tier = np.where(ex.max_violation <= STRICT, 0, np.where(ok, 1, 2))
-    rank = [(t, float(f) if o else float(v)) for t, o, f, v in zip(tier, ok, ex.objective, ex.max_violation)]
-    best = runs[min(range(len(runs)), key=rank.__getitem__)]
+    # Strictly feasible results first, then the one order of results (rank): an unconverged run may
+    # end a little outside (within the 1e-4 tolerance) with a slightly lower f; it wins only if no run
+    # satisfies the limits.
+    keys = [(not v <= STRICT, *rank(o, f, v)) for o, f, v in zip(ok, ex.objective, ex.max_violation)]
+    best = runs[min(range(len(runs)), key=keys.__getitem__)]
     nit = sum(r.nit for r in runs)
     nfev += sum(r.nfev for r in runs)
     feasible = int(ok.sum())

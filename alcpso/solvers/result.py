@@ -94,3 +94,21 @@ def rank(feasible: bool, objective: float, max_violation: float) -> tuple[bool, 
     [(True, 5.0, 0.0), (True, 9.0, 0.0), (False, 1.0, 0.3)]
     """
     return (not feasible, float(objective) if feasible else float(max_violation))
+
+
+def gap_percent(f, best):
+    """100 (f − best) / |best|, elementwise: how far above the best-known optimum, in percent.
+
+    NaN where either is not finite or ``best`` is 0 (no reference); a float for scalars. It sits beside
+    ``rank`` because reports, studies and benchmarks all measure results by it.
+
+    Examples
+    --------
+    >>> from alcpso.solvers.result import gap_percent
+    >>> gap_percent(101.0, 100.0), gap_percent([99.0, float("nan")], 100.0).tolist()
+    (1.0, [-1.0, nan])
+    """
+    f, best = np.asarray(f, dtype=float), np.asarray(best, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        gap = np.where(np.isfinite(f) & np.isfinite(best) & (best != 0), 100.0 * (f - best) / np.abs(best), np.nan)
+    return float(gap) if gap.ndim == 0 else gap
