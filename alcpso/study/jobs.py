@@ -40,6 +40,8 @@ def run(env: Environment, method: str, k_t: float, seed: int | None) -> dict[str
     from ..solvers import solve
 
     record = solve(TimeJerkProblem.from_environment(env, k_t=k_t), method, env, seed=seed).record()
+    # the run is named by what was asked: a deterministic solver's Result has no seed
+    record.update(method=method, k_t=float(k_t), seed=None if seed is None else int(seed))
     return {key: record[key] for key in RECORD}
 
 
