@@ -207,7 +207,8 @@ def check_out(out: str | Path, name: str = "out") -> Path:
             raise InputError(f"{name} {out}: is inside the {name} sources ({source}); choose a folder of "
                              "your own, such as reports")
     if os.path.realpath(real / "notebooks") == os.path.realpath(resources.notebooks()):
-        raise InputError(f"{name} {out}: its notebooks/ folder holds the source notebooks; choose another folder")
+        raise InputError(f"{name} {out}: its notebooks/ folder holds the source notebooks; "
+                         "choose another folder")
     try:
         out.mkdir(parents=True, exist_ok=True)
     except FileExistsError:

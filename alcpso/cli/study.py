@@ -38,8 +38,8 @@ def run(args) -> int:
                    scheduler=args.scheduler, resume=args.resume)
 
 
-def command(env_files: Sequence[str], methods: str, k_ts: str, seeds: int, out: str, alpha: float | None = None,
-            scheduler: str | None = "local", resume: bool = False) -> int:
+def command(env_files: Sequence[str], methods: str, k_ts: str, seeds: int, out: str,
+            alpha: float | None = None, scheduler: str | None = "local", resume: bool = False) -> int:
     """``alcpso study``: 0 when every run of the grid gave a result, 1 when one raised (its row says why).
 
     Every input is checked, every file loaded and the scheduler reached before the first run.
@@ -63,8 +63,9 @@ def command(env_files: Sequence[str], methods: str, k_ts: str, seeds: int, out: 
               file=sys.stderr)
         return EXIT_INTERRUPTED
     failed = table[table["error"] != ""]
-    print(f"study: {len(table)} run{'s' if len(table) != 1 else ''} in {Path(out) / TABLE} and {Path(out) / CSV}"
-          + (f"; {len(failed)} raised (see their error column)" if len(failed) else ""), file=sys.stderr)
+    raised = f"; {len(failed)} raised (see their error column)" if len(failed) else ""
+    print(f"study: {len(table)} run{'s' if len(table) != 1 else ''} in {Path(out) / TABLE} and "
+          f"{Path(out) / CSV}{raised}", file=sys.stderr)
     return 1 if len(failed) else EXIT_OK
 
 

@@ -18,8 +18,8 @@ from .tables import (comparison, gap_percent, h_column, kt_label, kt_value, mark
                      write_table)
 
 __all__ = ["ORDER_LABELS", "PAPER_FIGURES", "SUMMARY_SOURCES", "arm_figure", "best_objectives", "best_runs",
-           "comparison", "convergence_figure", "gap_figure", "gap_percent", "gather_runs", "h_column", "kt_label",
-           "kt_value", "load_run", "markdown", "paper_objectives", "quantity_index", "read_table", "result_column",
-           "results_table", "robustness_figure", "run_column", "run_path", "save_figure", "save_run",
-           "side_by_side", "summaries", "summarise", "summary_markdown", "summary_view", "table1",
+           "comparison", "convergence_figure", "gap_figure", "gap_percent", "gather_runs", "h_column",
+           "kt_label", "kt_value", "load_run", "markdown", "paper_objectives", "quantity_index", "read_table",
+           "result_column", "results_table", "robustness_figure", "run_column", "run_path", "save_figure",
+           "save_run", "side_by_side", "summaries", "summarise", "summary_markdown", "summary_view", "table1",
            "trajectory_figure", "write_table"]

@@ -46,7 +46,8 @@ def summarise(df, paper: Mapping[str, Mapping[float, float]] | None, best_known:
             "gap paper %": gap_percent(f_paper, f_best),
             "f min": f.min() if some else math.nan, "f median": float(np.median(f)) if some else math.nan,
             "f max": f.max() if some else math.nan,
-            "gap median %": float(np.median(gap)) if some else math.nan, "gap max %": gap.max() if some else math.nan,
+            "gap median %": float(np.median(gap)) if some else math.nan,
+            "gap max %": gap.max() if some else math.nan,
             "wall median (s)": float(g["wall_s"].median()),
         }
     out = pd.DataFrame.from_dict(rows, orient="index")

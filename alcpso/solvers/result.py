@@ -110,5 +110,6 @@ def gap_percent(f, best):
     """
     f, best = np.asarray(f, dtype=float), np.asarray(best, dtype=float)
     with np.errstate(divide="ignore", invalid="ignore"):
-        gap = np.where(np.isfinite(f) & np.isfinite(best) & (best != 0), 100.0 * (f - best) / np.abs(best), np.nan)
+        known = np.isfinite(f) & np.isfinite(best) & (best != 0)
+        gap = np.where(known, 100.0 * (f - best) / np.abs(best), np.nan)
     return float(gap) if gap.ndim == 0 else gap

@@ -116,7 +116,8 @@ def _import_distributed():
     try:
         import distributed
     except ImportError:
-        raise InputError('a study on a cluster needs dask.distributed: pip install "dask[distributed]"') from None
+        raise InputError('a study on a cluster needs dask.distributed: '
+                         'pip install "dask[distributed]"') from None
     return distributed
 
 

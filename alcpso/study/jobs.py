@@ -168,7 +168,8 @@ def execute(env: Environment, job: Job) -> dict[str, Any]:
 
 
 # The columns of a row that come from the Result (the rest name the run, and its error).
-_RESULT = ("objective", "total_time", "jerk_integral", "max_violation", "feasible", "nit", "nfev", "wall_s", "h")
+_RESULT = ("objective", "total_time", "jerk_integral", "max_violation", "feasible", "nit", "nfev", "wall_s",
+           "h")
 
 
 def _key_row(job: Job) -> dict[str, Any]:

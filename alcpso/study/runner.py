@@ -14,7 +14,8 @@ from . import table as _table
 from .executors import check_scheduler, executor
 from .jobs import RECORD, Job, execute, grid, names as _names
 
-WRITE_EVERY_S = 0.5           # the table is rewritten at most this often (and after the last run): O(rows) a write
+# The table is rewritten at most this often (and after the last run): a write costs O(rows).
+WRITE_EVERY_S = 0.5
 
 
 def study(tasks: Mapping[str, Environment], methods: Sequence[str], k_ts: Sequence[float],
@@ -122,11 +123,11 @@ def robustness(env: Environment, methods: Iterable[str], k_ts: Iterable[float], 
         import pandas as pd
 
         return pd.DataFrame(columns=list(RECORD))
-    table = study({"environment": env}, methods, k_ts, seeds, scheduler=map, workers=workers, progress=progress,
-                  every=len(seeds), names={"scheduler": "map"})
+    table = study({"environment": env}, methods, k_ts, seeds, scheduler=map, workers=workers,
+                  progress=progress, every=len(seeds), names={"scheduler": "map"})
     failed = table[table["error"] != ""]
     if len(failed):
         r = failed.iloc[0]
-        raise RuntimeError(f"{len(failed)} of {len(table)} runs raised; first: {r['method']} K_T = {r['k_t']:g} "
-                           f"seed {r['seed']}: {r['error']}")
+        raise RuntimeError(f"{len(failed)} of {len(table)} runs raised; first: {r['method']} "
+                           f"K_T = {r['k_t']:g} seed {r['seed']}: {r['error']}")
     return _table.records(table)

@@ -92,7 +92,8 @@ def read_table(path: Path, name: str | None = None):
     except Exception as e:  # noqa: BLE001 - pyarrow raises several types for a file that is not parquet
         raise InputError(f"{where}{path} is not a readable study table ({one_line(e)})") from None
     if tuple(df.columns) != COLUMNS:
-        raise InputError(f"{where}{path} is not a study table (its columns are {', '.join(map(str, df.columns))})")
+        raise InputError(f"{where}{path} is not a study table "
+                         f"(its columns are {', '.join(map(str, df.columns))})")
     return df.astype(_DTYPES)
 
 
@@ -103,7 +104,8 @@ def frame(rows: Mapping[tuple, dict], order: Sequence[tuple]):
     rank = {k: i for i, k in enumerate(order)}
     keys = sorted(rows, key=lambda k: (0, rank[k]) if k in rank else (1, 0))   # sorted() is stable
     extra = [c for r in rows.values() for c in r if c not in COLUMNS]
-    df = pd.DataFrame.from_records([rows[k] for k in keys], columns=list(COLUMNS) + list(dict.fromkeys(extra)))
+    columns = list(COLUMNS) + list(dict.fromkeys(extra))
+    df = pd.DataFrame.from_records([rows[k] for k in keys], columns=columns)
     return df.astype(_DTYPES)
 
 
