@@ -200,11 +200,11 @@ def check_out(out: str | Path, name: str = "out") -> Path:
         raise InputError(f"{name}: the output folder is empty")
     out = Path(text)
     real = Path(os.path.realpath(out))
-    for name, source in (("package", resources.path()), ("notebooks", resources.notebooks()),
+    for part, source in (("package", resources.path()), ("notebooks", resources.notebooks()),
                          ("data", resources.data())):
         source = Path(os.path.realpath(source))
         if real == source or source in real.parents:
-            raise InputError(f"{name} {out}: is inside the {name} sources ({source}); choose a folder of "
+            raise InputError(f"{name} {out}: is inside the {part} sources ({source}); choose a folder of "
                              "your own, such as reports")
     if os.path.realpath(real / "notebooks") == os.path.realpath(resources.notebooks()):
         raise InputError(f"{name} {out}: its notebooks/ folder holds the source notebooks; "
