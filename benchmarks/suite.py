@@ -27,10 +27,9 @@ import numpy as np
 
 from alcpso import files, problems
 from alcpso.problem import TimeJerkProblem
-from alcpso.solvers.result import gap_percent
 from alcpso.solvers import solve
-from alcpso.solvers.result import FEASIBILITY_TOL
 from alcpso.solvers.recommended import polish_count
+from alcpso.solvers.result import FEASIBILITY_TOL, gap_percent
 
 import fd_baseline
 from common import log
