@@ -1,5 +1,4 @@
-"""What a user would otherwise run: ruckig and toppra on the same plan points and limits, and a dense
-check of any trajectory against every limit.
+"""What a user would otherwise run: ruckig and toppra on the same plan points and limits.
 
 - ``ruckig_trajectory``: jerk-limited, minimum time, **stopping at each plan point**. Ruckig's community
   version plans one state-to-state motion (waypoints in between need its Pro version), so the plan is a
@@ -13,7 +12,8 @@ check of any trajectory against every limit.
 
 Both come back sampleable like :class:`alcpso.trajectory.Trajectory` (``traj(t, order)`` for q, v, a,
 jerk; ``duration``; ``sample(rate_hz)``), in degrees and seconds. ruckig and toppra are the optional
-extra ``controller``, imported only inside the functions that use them.
+extra ``controller``, imported only inside the functions that use them. The dense check of any of
+them against the limits, and the controller's file, are :mod:`alcpso.samples`.
 """
 
 from __future__ import annotations
@@ -24,11 +24,10 @@ import numpy as np
 
 from .environment import Limits
 from .errors import InputError
-from .trajectory import ORDERS, Trajectory
+from .samples import limit_arrays
+from .trajectory import ORDERS, Trajectory, sample_times
 
 EXTRA = "controller"
-KINDS = ("velocity", "acceleration", "jerk")
-UNITS = {"velocity": "deg/s", "acceleration": "deg/s^2", "jerk": "deg/s^3"}
 
 
 def _import(name: str):
@@ -63,12 +62,6 @@ def _check(plan_points_deg, limits: Limits) -> np.ndarray:
     if len(limits.velocity_deg_s) != W.shape[0]:
         raise InputError(f"limits are given for {len(limits.velocity_deg_s)} joints, plan points have {W.shape[0]}")
     return W
-
-
-def _limit_arrays(limits: Limits) -> dict[str, np.ndarray]:
-    return {"velocity": np.asarray(limits.velocity_deg_s, float),
-            "acceleration": np.asarray(limits.acceleration_deg_s2, float),
-            "jerk": np.asarray(limits.jerk_deg_s3, float)}
 
 
 @dataclass(frozen=True)
@@ -131,8 +124,8 @@ def ruckig_trajectory(plan_points_deg, limits: Limits, synchronization: str = "t
         A piecewise cubic in time (exactly ruckig's profiles), at rest at every plan point, with the
         times it passes them.
 
-    Example
-    -------
+    Examples
+    --------
     >>> from alcpso.environment import Limits
     >>> traj = ruckig_trajectory([[0.0, 10.0]], Limits((3.0,), (3.0,), (5.0,), 60.0))
     >>> round(traj.duration, 4)      # 10 deg at 3 deg/s, 3 deg/s^2, 5 deg/s^3
@@ -144,7 +137,7 @@ def ruckig_trajectory(plan_points_deg, limits: Limits, synchronization: str = "t
     if synchronization not in sync:
         raise InputError(f"synchronization must be one of {', '.join(sync)}, got {synchronization!r}")
     N, K = W.shape
-    lim = _limit_arrays(limits)
+    lim = limit_arrays(limits)
     otg = ruckig.Ruckig(N)
     starts, jerks, states = [], [], []           # per segment: (N, 7) phase starts, jerks, (N, 7, 3) p, v, a
     t0, plan_times = 0.0, [0.0]
@@ -267,15 +260,6 @@ class RetimedPath:
         return t, {name: self(t, order) for order, name in ORDERS.items()}
 
 
-def sample_times(duration: float, rate_hz: float) -> np.ndarray:
-    """0, 1/rate, 2/rate, ... up to ``duration``, the end included (as Trajectory.sample)."""
-    if not (rate_hz > 0 and np.isfinite(rate_hz)):
-        raise InputError(f"rate must be a positive number of samples per second, got {rate_hz!r}")
-    count = int(np.floor(duration * rate_hz + 1e-9)) + 1
-    t = np.arange(count) / rate_hz
-    return t if t[-1] >= duration else np.append(t, duration)
-
-
 def toppra_path(plan_points_deg, bc_type: str = "not-a-knot"):
     """toppra's geometric path through the plan points and its path parameter at each plan point.
 
@@ -325,8 +309,8 @@ def toppra_trajectory(plan_points_deg, limits: Limits, output: str = "spline", g
         A Trajectory (``"spline"``) or a RetimedPath (``"const_accel"``), with the times it passes the
         plan points.
 
-    Example
-    -------
+    Examples
+    --------
     >>> from alcpso import load
     >>> env = load()
     >>> from alcpso.ik import plan_points
@@ -345,7 +329,7 @@ def toppra_trajectory(plan_points_deg, limits: Limits, output: str = "spline", g
         raise InputError(f"grid must be a whole number >= 2, got {grid!r}")
     W = _check(plan_points_deg, limits)
     path, s = toppra_path(W, bc_type)
-    lim = _limit_arrays(limits)
+    lim = limit_arrays(limits)
     even = np.linspace(0.0, 1.0, grid + 1)
     near = np.abs(even[:, None] - s[None, :]).min(axis=1) < 1e-6 / grid    # a plan point stands in for it
     gridpoints = np.union1d(even[~near], s)
@@ -375,137 +359,3 @@ def toppra_trajectory(plan_points_deg, limits: Limits, output: str = "spline", g
     # the grid holds the plan points' s; toppra's spline output passes the gridpoints at the same times
     plan_times = retimed.times[np.searchsorted(retimed.gridpoints, s)]
     return Timed(retimed if traj is None else traj, plan_times)
-
-
-# ---------------------------------------------------------------------------------------------
-# the dense check
-
-
-@dataclass(frozen=True)
-class LimitCheck:
-    """Peaks of |v|, |a| and |jerk| per joint over a sampled trajectory, and their ratios to the limits."""
-
-    rate_hz: float
-    samples: int
-    peak: dict[str, np.ndarray]     # kind -> (joints,)
-    ratio: dict[str, np.ndarray]    # kind -> (joints,) peak / limit
-
-    @property
-    def worst_ratio(self) -> float:
-        return float(max(r.max() for r in self.ratio.values()))
-
-    @property
-    def worst(self) -> str:
-        """The limit closest to (or furthest over) its bound, e.g. ``jerk[q2]``."""
-        kind = max(KINDS, key=lambda k: self.ratio[k].max())
-        return f"{kind}[q{int(np.argmax(self.ratio[kind])) + 1}]"
-
-    def exceeded(self, tolerance: float = 0.0) -> bool:
-        return self.worst_ratio > 1.0 + tolerance
-
-
-def check_samples(t, samples, limits: Limits) -> LimitCheck:
-    """Peaks of sampled |v|, |a|, |jerk| against the limits.
-
-    The jerk peak is the larger of the sampled jerk and the acceleration's change between consecutive
-    samples over their spacing: the jerk a controller running at this rate sees, which also catches a
-    step in acceleration (there the jerk is unbounded and this number grows with the rate).
-
-    Parameters
-    ----------
-    t : array (samples,)
-        Sample times, s, increasing.
-    samples : mapping
-        ``velocity``, ``acceleration``, ``jerk``: arrays (samples, joints).
-    limits : alcpso.environment.Limits
-        Per-joint limits.
-
-    Returns
-    -------
-    LimitCheck
-
-    Example
-    -------
-    >>> import numpy as np
-    >>> from alcpso.environment import Limits
-    >>> t = np.linspace(0.0, 1.0, 11)
-    >>> s = {"velocity": t[:, None], "acceleration": np.ones((11, 1)), "jerk": np.zeros((11, 1))}
-    >>> check_samples(t, s, Limits((2.0,), (2.0,), (1.0,), 60.0)).worst
-    'velocity[q1]'
-    """
-    t = np.asarray(t, float)
-    lim = _limit_arrays(limits)
-    a = np.asarray(samples["acceleration"], float)
-    jerk = np.abs(np.asarray(samples["jerk"], float)).max(axis=0)
-    dt = np.diff(t)
-    if len(t) > 1:
-        ok = dt > 1e-9          # the end sample may sit a rounding away from the last regular one
-        if ok.any():
-            jerk = np.maximum(jerk, (np.abs(np.diff(a, axis=0))[ok] / dt[ok, None]).max(axis=0))
-    peak = {"velocity": np.abs(np.asarray(samples["velocity"], float)).max(axis=0),
-            "acceleration": np.abs(a).max(axis=0), "jerk": jerk}
-    rate = float(1.0 / np.median(dt)) if len(t) > 1 else float("inf")
-    return LimitCheck(rate, len(t), peak, {k: peak[k] / lim[k] for k in KINDS})
-
-
-def check_trajectory(trajectory, limits: Limits, rate_hz: float = 1000.0) -> LimitCheck:
-    """Sample ``trajectory`` at ``rate_hz`` and check every sample against every limit.
-
-    Parameters
-    ----------
-    trajectory : Trajectory or RetimedPath
-        Anything with ``sample(rate_hz)``.
-    limits : alcpso.environment.Limits
-        Per-joint limits.
-    rate_hz : float
-        Samples per second.
-
-    Returns
-    -------
-    LimitCheck
-
-    Example
-    -------
-    >>> from alcpso import load, TimeJerkProblem
-    >>> p = TimeJerkProblem.from_environment(load())
-    >>> check_trajectory(p.trajectory(p.uniform_start()), p.limits).worst_ratio < 1
-    True
-    """
-    t, samples = trajectory.sample(rate_hz)
-    return check_samples(t, samples, limits)
-
-
-# ---------------------------------------------------------------------------------------------
-# the controller's file
-
-
-CSV_NAMES = (("q", "position"), ("v", "velocity"), ("a", "acceleration"), ("jerk", "jerk"))
-
-
-def write_csv(target, trajectory, rate_hz: float) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-    """The trajectory sampled at ``rate_hz``, written whole: columns t, q1, v1, a1, jerk1, q2, ...
-
-    Returns the samples written, so a caller can check them against the limits.
-    """
-    from .files import atomic_path
-
-    t, samples = trajectory.sample(rate_hz)
-    joints = samples["position"].shape[1]
-    columns = {"t": t}
-    for j in range(joints):
-        for name, key in CSV_NAMES:
-            columns[f"{name}{j + 1}"] = samples[key][:, j]
-    data = np.column_stack(list(columns.values()))
-    with atomic_path(target) as tmp:
-        np.savetxt(tmp, data, delimiter=",", header=",".join(columns), comments="", fmt="%.12g")
-    return t, samples
-
-
-def read_csv(path) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-    """A file of ``write_csv`` (or ``alcpso solve --csv``) back as times and samples."""
-    import pandas as pd
-
-    df = pd.read_csv(path)
-    joints = sum(1 for c in df.columns if c.startswith("q"))
-    return df["t"].to_numpy(), {key: df[[f"{name}{j + 1}" for j in range(joints)]].to_numpy()
-                                for name, key in CSV_NAMES}

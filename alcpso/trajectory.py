@@ -6,9 +6,28 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import InputError
 from .spline import Knots
 
 ORDERS = {0: "position", 1: "velocity", 2: "acceleration", 3: "jerk"}
+
+
+def sample_times(duration: float, rate_hz: float) -> np.ndarray:
+    """0, 1/rate, 2/rate, ... up to ``duration``, the end included: the one grid every sampled output uses.
+
+    The end is appended when the rate does not divide the duration, so a controller's file ends where
+    the motion does; ``1e-9`` keeps a duration that is a whole number of periods from gaining a twin.
+
+    Examples
+    --------
+    >>> sample_times(0.25, 10.0)
+    array([0.  , 0.1 , 0.2 , 0.25])
+    """
+    if not (rate_hz > 0 and np.isfinite(rate_hz)):
+        raise InputError(f"rate must be a positive number of samples per second, got {rate_hz!r}")
+    count = int(np.floor(duration * rate_hz + 1e-9)) + 1
+    t = np.arange(count) / rate_hz
+    return t if t[-1] >= duration else np.append(t, duration)
 
 
 @dataclass(frozen=True)
@@ -58,11 +77,6 @@ class Trajectory:
         return np.broadcast_to(6.0 * d, s.shape[:-1] + (self.joints,)).copy()
 
     def sample(self, rate_hz: float) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-        """Times at ``rate_hz`` from 0 to the end (the end included) and q, v, a, jerk there."""
-        if not (rate_hz > 0 and np.isfinite(rate_hz)):
-            raise ValueError(f"rate must be a positive number of samples per second, got {rate_hz!r}")
-        count = int(np.floor(self.duration * rate_hz + 1e-9)) + 1
-        t = np.arange(count) / rate_hz
-        if t[-1] < self.duration:
-            t = np.append(t, self.duration)
+        """Times of ``sample_times`` at ``rate_hz`` and q, v, a, jerk there."""
+        t = sample_times(self.duration, rate_hz)
         return t, {name: self(t, order) for order, name in ORDERS.items()}

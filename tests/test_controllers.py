@@ -26,6 +26,7 @@ from alcpso import controllers
 from alcpso.environment import Limits
 from alcpso.errors import InputError
 from alcpso.ik import plan_points
+from alcpso.samples import KINDS, check_samples, check_trajectory
 from alcpso.solvers import FEASIBILITY_TOL
 
 ruckig = pytest.importorskip("ruckig")
@@ -53,7 +54,7 @@ def limits(N, v=3.0, a=3.0, j=5.0):
 
 
 def within(check, rel):
-    return all(check.ratio[k].max() <= 1 + rel for k in controllers.KINDS)
+    return all(check.ratio[k].max() <= 1 + rel for k in KINDS)
 
 
 @pytest.mark.parametrize("D, V, A, J, case", [
@@ -66,7 +67,7 @@ def within(check, rel):
 def test_ruckig_one_motion_is_the_closed_form(D, V, A, J, case):
     traj = controllers.ruckig_trajectory([[0.0, D]], Limits((V,), (A,), (J,), 60.0))
     assert traj.duration == pytest.approx(t_min(D, V, A, J), rel=1e-9), case
-    check = controllers.check_trajectory(traj, Limits((V,), (A,), (J,), 60.0), 2000.0)
+    check = check_trajectory(traj, Limits((V,), (A,), (J,), 60.0), 2000.0)
     assert within(check, 1e-9)
     assert traj(traj.duration)[0] == pytest.approx(D, abs=1e-12)
 
@@ -82,7 +83,7 @@ def test_ruckig_stops_at_every_plan_point_in_the_slowest_joints_time(env):
     np.testing.assert_allclose(traj(traj.plan_times), W.T, atol=1e-9)
     np.testing.assert_allclose(traj(traj.plan_times, 1), 0.0, atol=1e-9)
     np.testing.assert_allclose(traj(traj.plan_times, 2), 0.0, atol=1e-9)
-    assert within(controllers.check_trajectory(traj, env.limits, 1000.0), 1e-9)
+    assert within(check_trajectory(traj, env.limits, 1000.0), 1e-9)
 
 
 @pytest.mark.parametrize("sync", ["time", "phase"])
@@ -128,7 +129,7 @@ def test_toppra_keeps_velocity_and_acceleration_at_its_grid_and_nearly_between(e
         assert (np.abs(r(r.times, 1)) <= V * (1 + 1e-5)).all()
         assert (np.abs(r(r.times[:-1], 2)) <= A * (1 + 1e-5)).all()          # each segment's start
         assert (np.abs(r(r.times[1:] - 1e-9, 2)) <= A * (1 + 1e-5)).all()    # and its end
-        check = controllers.check_trajectory(traj, env.limits, 1000.0)
+        check = check_trajectory(traj, env.limits, 1000.0)
         excess.append(max(check.ratio["velocity"].max(), check.ratio["acceleration"].max()) - 1)
         np.testing.assert_allclose(traj(traj.plan_times), W.T, atol=1e-9)    # through every plan point
     assert excess[0] < 3e-3 and excess[1] < 3e-4 and excess[1] < excess[0] / 8
@@ -157,7 +158,7 @@ def test_check_samples_sees_an_acceleration_step():
     t = np.arange(11) / 10.0
     a = np.where(t < 0.5, 0.0, 1.0)[:, None]
     s = {"velocity": np.zeros((11, 1)), "acceleration": a, "jerk": np.zeros((11, 1))}
-    check = controllers.check_samples(t, s, Limits((1.0,), (2.0,), (5.0,), 60.0))
+    check = check_samples(t, s, Limits((1.0,), (2.0,), (5.0,), 60.0))
     assert check.peak["jerk"][0] == pytest.approx(10.0) and check.worst == "jerk[q1]" and check.exceeded()
 
 

@@ -246,6 +246,7 @@ def test_controller_side_files(small_run):
     pytest.importorskip("ruckig")
     pytest.importorskip("toppra")
     from alcpso import controllers
+    from alcpso.samples import check_samples, read_csv
 
     out, _ = small_run
     t = pd.read_csv(out / "tables" / "controller.csv", index_col=0)
@@ -261,9 +262,9 @@ def test_controller_side_files(small_run):
         < 1 + 1e-9
     assert t.at["toppra", "total time (s)"] < t.at[ours, "total time (s)"] < t.at["ruckig", "total time (s)"]
     assert (t["deviation max (mm)"] > 0).all()
-    times, samples = controllers.read_csv(out / "runs" / "controller_kt_1.csv")
+    times, samples = read_csv(out / "runs" / "controller_kt_1.csv")
     assert times[-1] == pytest.approx(run["total_time"]) and np.diff(times)[:-1] == pytest.approx(1e-3)
-    assert controllers.check_samples(times, samples, ENV.limits).worst_ratio < 1 + 1e-4
+    assert check_samples(times, samples, ENV.limits).worst_ratio < 1 + 1e-4
     assert {"controller.png", "controller_tip.png"} <= {p.name for p in (out / "figures").glob("*.png")}
 
 

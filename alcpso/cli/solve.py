@@ -44,7 +44,7 @@ def check_samples(problem, rate_hz: float) -> None:
 
 def write_csv(out, trajectory, rate_hz: float, limits):
     """Write the controller's file and check every sample written against every limit."""
-    from ..controllers import check_samples, write_csv
+    from ..samples import check_samples, write_csv
 
     t, samples = write_csv(out, trajectory, rate_hz)
     return check_samples(t, samples, limits)

@@ -15,6 +15,7 @@ import numpy as np
 
 from .. import controllers
 from ..environment import Environment
+from ..samples import KINDS, check_samples, check_trajectory, read_csv
 
 # label -> (library, how it is called); the order is the table's
 PEERS: dict[str, tuple[str, Callable]] = {
@@ -70,7 +71,7 @@ def comparison_table(trajectories: Mapping[str, object], env: Environment, rate_
     path deviation (max, RMS, between which plan points) when the environment has a robot and a path.
 
     Ratios are the largest sampled |value| over its limit, for the joint where it is largest; the jerk
-    also counts the acceleration's change between consecutive samples (``controllers.check_samples``).
+    also counts the acceleration's change between consecutive samples (``alcpso.samples.check_samples``).
     The first row is the reference of the ``time vs first %`` column.
 
     Parameters
@@ -103,11 +104,11 @@ def comparison_table(trajectories: Mapping[str, object], env: Environment, rate_
     rows = {}
     first = None
     for label, traj in trajectories.items():
-        check = controllers.check_trajectory(traj, env.limits, rate_hz)
+        check = check_trajectory(traj, env.limits, rate_hz)
         first = traj.duration if first is None else first
         row = {"total time (s)": traj.duration, "time vs first %": 100.0 * (traj.duration - first) / first,
                "stops at plan points": STOPS.get(label, False)}
-        for kind in controllers.KINDS:
+        for kind in KINDS:
             row[f"max {SHORT[kind]}/limit"] = float(check.ratio[kind].max())
         for j, value in enumerate(check.peak["jerk"]):
             row[f"peak jerk q{j + 1} (deg/s^3)"] = float(value)
@@ -212,8 +213,8 @@ def tip_figure(trajectories: Mapping[str, object], env: Environment, rate_hz: fl
 
 def csv_line(path, limits) -> str:
     """One line on a controller file: how many samples at what rate, and the worst against its limit."""
-    t, samples = controllers.read_csv(path)
-    check = controllers.check_samples(t, samples, limits)
+    t, samples = read_csv(path)
+    check = check_samples(t, samples, limits)
     verdict = "no sample exceeds a limit" if not check.exceeded() else (
         f"over by {100 * (check.worst_ratio - 1):.2g} %")
     return (f"{path}: {check.samples} samples at {check.rate_hz:.0f} Hz over {t[-1]:.3f} s; worst sample "
