@@ -1,9 +1,9 @@
 """Rerun recordings (``.rrd``) of a solved trajectory and of the arm moving along its path.
 
 A recording is for watching a trajectory rather than reading it: the joint series with their limits
-on one side, the arm on the other (in 2D for a planar arm, in 3D for a spatial one: the same entities
-with the 3D archetypes, no mirror transform, a 3D view), on one timeline ``time`` (seconds of the
-trajectory).
+on one side, the arm on the other (``alcpso.recording_arm``: in 2D for a planar arm, in 3D for a
+spatial one: the same entities with the 3D archetypes, no mirror transform, a 3D view), on one
+timeline ``time`` (seconds of the trajectory).
 rerun is imported inside the functions only, so ``import alcpso`` stays light.
 
 Entity layout (j = 1..N):
@@ -43,6 +43,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+from .recording_arm import bounds, log_arm, points, scene, virtual_knots
 
 if TYPE_CHECKING:  # pragma: no cover
     from .environment import Environment, Limits
@@ -115,7 +117,7 @@ def record(path: str | os.PathLike, trajectory: "Trajectory", *, rate_hz: float,
     if arm is not None and arm.joints != joints:
         raise ValueError(f"the arm has {arm.joints} joints, the trajectory {joints}")
     dim = arm.dimension if arm is not None else None
-    path_xy, plan_points_xy = (None if a is None else _xy(a, label, dim)
+    path_xy, plan_points_xy = (None if a is None else points(a, label, dim)
                                for a, label in ((path_xy, "path_xy"), (plan_points_xy, "plan_points_xy")))
     if recording_id is None:
         recording_id = str(_content_id(trajectory, t_ns, metadata, limits, arm, path_xy, plan_points_xy))
@@ -134,7 +136,7 @@ def record(path: str | os.PathLike, trajectory: "Trajectory", *, rate_hz: float,
             rec.set_log_time_enabled(False)
             rec.set_log_tick_enabled(False)
             blueprint = _blueprint(trajectory, joints, arm is not None,
-                                   _bounds(trajectory, t, arm, path_xy, plan_points_xy), spatial=dim == 3)
+                                   bounds(trajectory, t, arm, path_xy, plan_points_xy), spatial=dim == 3)
             save_with_blueprint(rec, tmp, APPLICATION_ID, blueprint)
             rec.send_recording_name(name)
             index = [rr.TimeColumn(TIMELINE, duration=t_ns.astype("timedelta64[ns]"))]
@@ -148,10 +150,8 @@ def record(path: str | os.PathLike, trajectory: "Trajectory", *, rate_hz: float,
             if limits is not None:
                 _log_limits(rr, rec, trajectory, joints, limits)
             _log_knots(rr, rec, trajectory, joints)
-            if arm is not None and dim == 3:
-                _log_arm_3d(rr, rec, trajectory, arm, t, index, path_xy, plan_points_xy)
-            elif arm is not None:
-                _log_arm(rr, rec, trajectory, arm, t, index, path_xy, plan_points_xy)
+            if arm is not None:
+                log_arm(rr, rec, trajectory, arm, t, index, path_xy, plan_points_xy)
             rec.log("run", rr.TextDocument(_markdown(metadata, trajectory, rate_hz, len(t)),
                                            media_type=rr.MediaType.MARKDOWN), static=True, strict=True)
             rec.flush()
@@ -176,7 +176,7 @@ def record_solution(path: str | os.PathLike, problem: "TimeJerkProblem", h, env:
                  "max violation": float(e.max_violation[0]), "h [s]": [float(x) for x in np.ravel(h)]}.items():
         meta.setdefault(k, v)
     return record(path, trajectory, rate_hz=rate_hz, limits=problem.limits, metadata=meta, name=name,
-                  **_scene(problem, env))
+                  **scene(problem, env))
 
 
 def record_result(path: str | os.PathLike, problem: "TimeJerkProblem", result: "Result",
@@ -189,7 +189,7 @@ def record_result(path: str | os.PathLike, problem: "TimeJerkProblem", result: "
             "feasible": result.feasible, "h [s]": [float(v) for v in result.h],
             "iterations": result.nit, "evaluations": result.nfev, "message": result.message}
     return record(path, problem.trajectory(result.h), rate_hz=rate_hz, limits=problem.limits,
-                  metadata=meta, name=name, **_scene(problem, env))
+                  metadata=meta, name=name, **scene(problem, env))
 
 
 def content(path: str | os.PathLike) -> list[tuple]:
@@ -269,33 +269,6 @@ def _sample_times_ns(trajectory: "Trajectory", rate_hz: float) -> np.ndarray:
     return np.unique(t_ns)            # rounding could merge the end with the last regular sample
 
 
-def _xy(a, label: str, dim: int | None = 2) -> np.ndarray:
-    a = np.asarray(a, dtype=float)
-    dims = (2, 3) if dim is None else (dim,)
-    if a.ndim != 2 or a.shape[1] not in dims or not np.all(np.isfinite(a)):
-        want = " or ".join(f"(M, {d})" for d in dims)
-        raise ValueError(f"{label} must be finite points of shape {want} in mm, got shape {a.shape}")
-    return a
-
-
-def _scene(problem: "TimeJerkProblem", env: "Environment | None") -> dict[str, Any]:
-    """The arm, its desired path and the tip at the plan points, when the environment has a robot."""
-    if env is None or env.robot is None:
-        return {}
-    from . import paths, robot
-
-    arm = robot.from_environment(env.robot)
-    scene: dict[str, Any] = {"arm": arm,
-                             "plan_points_xy": arm.forward(np.deg2rad(np.asarray(problem.waypoints).T))}
-    if env.path is not None:
-        path = paths.from_environment(env.path, arm.forward(np.deg2rad(np.asarray(env.robot.start_deg))))
-        if isinstance(path, paths.CirclePath):      # as drawn before there were other paths
-            scene["path_xy"] = path.position(np.linspace(0.0, path.duration, 721))
-        else:
-            scene["path_xy"] = path.dense(721)
-    return scene
-
-
 def _content_id(trajectory, t_ns, metadata, limits, arm, path_xy, plan_points_xy) -> uuid.UUID:
     """A recording id that is the same for the same inputs and differs between runs, so that two
     recordings opened together stay two recordings in the viewer."""
@@ -349,11 +322,6 @@ def _log_limits(rr, rec, trajectory, joints: int, limits: "Limits") -> None:
                              strict=True)
 
 
-def _virtual(n_knots: int) -> set[int]:
-    """Knots 2 and n (1-based) are the virtual knots of the spline (docs/formulation.md)."""
-    return {1, n_knots - 2} if n_knots >= 4 else set()
-
-
 def _log_knots(rr, rec, trajectory, joints: int) -> None:
     """The knot times, as points on the position series and as events on the timeline."""
     t_ns = np.round(np.asarray(trajectory.knot_times) * 1e9).astype(np.int64)
@@ -364,7 +332,7 @@ def _log_knots(rr, rec, trajectory, joints: int) -> None:
                                         marker_sizes=[4.0]), static=True, strict=True)
         rec.send_columns(entity, index, rr.Scalars.columns(scalars=trajectory.knot_positions[j]),
                          strict=True)
-    virtual = _virtual(len(t_ns))
+    virtual = virtual_knots(len(t_ns))
     text, plan = [], 0
     for i, t in enumerate(np.asarray(trajectory.knot_times)):
         if i in virtual:
@@ -374,103 +342,6 @@ def _log_knots(rr, rec, trajectory, joints: int) -> None:
             what = f"plan point {plan}"
         text.append(f"knot {i + 1} ({what}) at t = {t:.6g} s")
     rec.send_columns("knots", index, rr.TextLog.columns(text=text, level=["INFO"] * len(text)), strict=True)
-
-
-def _log_arm(rr, rec, trajectory, arm: "PlanarArm", t, index, path_xy, plan_points_xy) -> None:
-    q = np.deg2rad(trajectory(t, 0))
-    chain = arm.joint_positions(q)                                    # (T, L + 1, 2) mm
-    T, L = chain.shape[0], arm.joints
-    rec.log("arm", rr.Transform3D(scale=[1.0, -1.0, 1.0]), static=True, strict=True)
-    rec.log("arm/links", rr.LineStrips2D.from_fields(colors=[(90, 90, 90)], radii=[25.0]), static=True,
-            strict=True)
-    rec.send_columns("arm/links", index, rr.LineStrips2D.columns(strips=list(chain)).partition([1] * T),
-                     strict=True)
-    rec.log("arm/joints", rr.Points2D.from_fields(colors=[(40, 40, 40)], radii=[45.0]), static=True,
-            strict=True)
-    rec.send_columns("arm/joints", index,
-                     rr.Points2D.columns(positions=chain[:, :L].reshape(-1, 2)).partition([L] * T),
-                     strict=True)
-    tip = chain[:, -1]
-    rec.log("arm/tip", rr.Points2D.from_fields(colors=[(214, 39, 40)], radii=[40.0]), static=True,
-            strict=True)
-    rec.send_columns("arm/tip", index, rr.Points2D.columns(positions=tip), strict=True)
-    segments = np.stack([np.concatenate([tip[:1], tip[:-1]]), tip], axis=1)   # (T, 2, 2)
-    rec.log("arm/trace", rr.LineStrips2D.from_fields(colors=[(214, 39, 40)], radii=[8.0]), static=True,
-            strict=True)
-    rec.send_columns("arm/trace", index, rr.LineStrips2D.columns(strips=list(segments)).partition([1] * T),
-                     strict=True)
-    if path_xy is not None:
-        rec.log("arm/path", rr.LineStrips2D([np.asarray(path_xy, dtype=float)], colors=[(31, 119, 180)],
-                                            radii=[6.0]), static=True, strict=True)
-    if plan_points_xy is not None:
-        p = np.asarray(plan_points_xy, dtype=float)
-        rec.log("arm/plan_points", rr.Points2D(p, colors=[(31, 119, 180)], radii=[35.0],
-                                               labels=[f"P{k + 1}" for k in range(len(p))]),
-                static=True, strict=True)
-    knots_xy = arm.forward(np.deg2rad(np.asarray(trajectory.knot_positions).T))
-    virtual = _virtual(len(knots_xy))
-    rec.log("arm/knots", rr.Points2D(knots_xy, radii=[20.0],
-                                     colors=[(150, 150, 150) if i in virtual else (44, 160, 44)
-                                             for i in range(len(knots_xy))],
-                                     labels=[f"k{i + 1}{'*' if i in virtual else ''}"
-                                             for i in range(len(knots_xy))], show_labels=False),
-            static=True, strict=True)
-
-
-def _log_arm_3d(rr, rec, trajectory, arm, t, index, path_xyz, plan_points_xyz) -> None:
-    """The spatial arm: the entities of ``_log_arm`` with the 3D archetypes, in the base frame (mm)."""
-    q = np.deg2rad(trajectory(t, 0))
-    chain = arm.joint_positions(q)                                    # (T, L + 1, 3) mm
-    T, L = chain.shape[0], arm.joints
-    scale = float(np.ptp(chain.reshape(-1, 3), axis=0).max()) or 1.0
-    r = 0.01 * scale                                                  # radii relative to the arm's size
-    rec.log("arm/links", rr.LineStrips3D.from_fields(colors=[(90, 90, 90)], radii=[r]), static=True, strict=True)
-    rec.send_columns("arm/links", index, rr.LineStrips3D.columns(strips=list(chain)).partition([1] * T),
-                     strict=True)
-    rec.log("arm/joints", rr.Points3D.from_fields(colors=[(40, 40, 40)], radii=[1.8 * r]), static=True,
-            strict=True)
-    rec.send_columns("arm/joints", index,
-                     rr.Points3D.columns(positions=chain[:, :L].reshape(-1, 3)).partition([L] * T),
-                     strict=True)
-    tip = chain[:, -1]
-    rec.log("arm/tip", rr.Points3D.from_fields(colors=[(214, 39, 40)], radii=[1.6 * r]), static=True,
-            strict=True)
-    rec.send_columns("arm/tip", index, rr.Points3D.columns(positions=tip), strict=True)
-    segments = np.stack([np.concatenate([tip[:1], tip[:-1]]), tip], axis=1)   # (T, 2, 3)
-    rec.log("arm/trace", rr.LineStrips3D.from_fields(colors=[(214, 39, 40)], radii=[0.3 * r]), static=True,
-            strict=True)
-    rec.send_columns("arm/trace", index, rr.LineStrips3D.columns(strips=list(segments)).partition([1] * T),
-                     strict=True)
-    if path_xyz is not None:
-        rec.log("arm/path", rr.LineStrips3D([np.asarray(path_xyz, dtype=float)], colors=[(31, 119, 180)],
-                                            radii=[0.25 * r]), static=True, strict=True)
-    if plan_points_xyz is not None:
-        p = np.asarray(plan_points_xyz, dtype=float)
-        rec.log("arm/plan_points", rr.Points3D(p, colors=[(31, 119, 180)], radii=[1.4 * r],
-                                               labels=[f"P{k + 1}" for k in range(len(p))]),
-                static=True, strict=True)
-    knots = arm.forward(np.deg2rad(np.asarray(trajectory.knot_positions).T))
-    virtual = _virtual(len(knots))
-    rec.log("arm/knots", rr.Points3D(knots, radii=[0.8 * r],
-                                     colors=[(150, 150, 150) if i in virtual else (44, 160, 44)
-                                             for i in range(len(knots))],
-                                     labels=[f"k{i + 1}{'*' if i in virtual else ''}" for i in range(len(knots))],
-                                     show_labels=False),
-            static=True, strict=True)
-
-
-def _bounds(trajectory, t, arm, path_xy, plan_points_xy) -> tuple[tuple[float, float], tuple[float, float]] | None:
-    """x and y range of everything the arm view draws, with a margin; y symmetric, so the range
-    is right whether or not the mirror on /arm is applied. None in 3D (the 3D view frames itself)."""
-    if arm is None or arm.dimension != 2:
-        return None
-    pts = [arm.joint_positions(np.deg2rad(trajectory(t, 0))).reshape(-1, 2)]
-    pts += [np.asarray(p, dtype=float).reshape(-1, 2) for p in (path_xy, plan_points_xy) if p is not None]
-    pts = np.concatenate(pts)
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    m = 0.08 * float(np.max(hi - lo)) + 1.0
-    y = float(np.max(np.abs(pts[:, 1]))) + m
-    return (float(lo[0]) - m, float(hi[0]) + m), (-y, y)
 
 
 def _blueprint(trajectory, joints: int, has_arm: bool, bounds, spatial: bool = False):
