@@ -20,16 +20,22 @@ Entity layout (j = 1..N):
     /arm/path       static LineStrips2D: the desired path
     /arm/plan_points static Points2D: the tip at the plan points
     /arm/knots      static Points2D: the tip at every knot (virtual knots included)
+    /arm/visuals/{link}     a URDF arm only: Transform3D over time, the link's placement (mm)
+    /arm/visuals/{link}/{k} static Transform3D and Boxes3D, Cylinders3D, Ellipsoids3D or Asset3D: its visuals
     /run            static TextDocument (markdown): the run's metadata
+
+Each time series' x axis runs on past the end (``LEGEND_MARGIN``), and its legend sits there, at the
+top right, so it covers no sample (rerun's default puts it over the first seconds).
 
 Rerun's 2D view draws y downwards (rerun-io/rerun#1387); the data are logged in the robot's own
 frame (y up) and a static mirror transform on ``/arm`` flips them for display only.
 
 Same inputs, same content: the recording id is derived from the inputs, no wall-clock timeline is
 logged (``log_time`` off, also in the blueprint; ``log_tick`` off; no start-time property), and the
-blueprint's view and container ids are derived from their place in the layout. Rerun still stamps every row and chunk with a time-based id
-(TUID) and gives the blueprint store a random id, so the bytes differ from one run to the next;
-``content`` reads a file back without those ids, for comparing recordings.
+blueprint's view and container ids are derived from their place in the layout. Rerun still stamps
+every row and chunk with a time-based id (TUID) and gives the blueprint store a random id, so the
+bytes differ from one run to the next; ``content`` reads a file back without those ids, for
+comparing recordings.
 """
 
 from __future__ import annotations
@@ -57,6 +63,7 @@ APPLICATION_ID = "alcpso"
 TIMELINE = "time"
 QUANTITIES = ("position", "velocity", "acceleration", "jerk")
 UNITS = {"position": "deg", "velocity": "deg/s", "acceleration": "deg/s²", "jerk": "deg/s³"}
+LEGEND_MARGIN = 0.3     # the time series' x axes run on by this fraction of the duration, for the legend
 _NAMESPACE = uuid.UUID("5d0c7f0e-2c1a-4c55-9a3e-6a1f3b7e2017")   # fixed: ids are uuid5 of content
 _PALETTE = ((31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189),
             (140, 86, 75), (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207))
@@ -173,7 +180,8 @@ def record_solution(path: str | os.PathLike, problem: "TimeJerkProblem", h, env:
     meta = dict(metadata or {})
     for k, v in {"K_T": problem.k_t, "alpha": problem.alpha, "objective": float(e.objective[0]),
                  "total time [s]": float(e.total_time[0]), "jerk integral": float(e.jerk_integral[0]),
-                 "max violation": float(e.max_violation[0]), "h [s]": [float(x) for x in np.ravel(h)]}.items():
+                 "max violation": float(e.max_violation[0]),
+                 "h [s]": [float(x) for x in np.ravel(h)]}.items():
         meta.setdefault(k, v)
     return record(path, trajectory, rate_hz=rate_hz, limits=problem.limits, metadata=meta, name=name,
                   **scene(problem, env))
@@ -348,7 +356,14 @@ def _blueprint(trajectory, joints: int, has_arm: bool, bounds, spatial: bool = F
     """The arm (with the run's text under it) beside the four time series; ids from names."""
     import rerun.blueprint as rrb
 
-    series = [rrb.TimeSeriesView(origin=f"/{q}", name=f"{q} [{UNITS[q]}]") for q in QUANTITIES]
+    # rerun puts a plot's legend over its first seconds; the x axis runs on past the end instead,
+    # and the legend sits in that empty margin, so it covers no sample
+    margin = rrb.TimeAxis(view_range=rrb.TimeRange(
+        start=rrb.TimeRangeBoundary.absolute(seconds=0.0),
+        end=rrb.TimeRangeBoundary.absolute(seconds=trajectory.duration * (1.0 + LEGEND_MARGIN))))
+    series = [rrb.TimeSeriesView(origin=f"/{q}", name=f"{q} [{UNITS[q]}]", axis_x=margin,
+                                 plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.RightTop))
+              for q in QUANTITIES]
     text = rrb.Tabs(rrb.TextDocumentView(origin="/run", name="run"),
                     rrb.TextLogView(origin="/knots", name="knots"))
     if has_arm and spatial:

@@ -4,7 +4,8 @@ Every arm is drawn as sticks: its joints, the links between them, the tip and it
 desired path, the tip at the plan points and at every knot. The same entities serve both
 dimensions; only the archetypes (``Points2D`` or ``Points3D``, ...) and the sizes differ. A planar
 arm's sizes are millimetres, a spatial arm's a fraction of its extent. In 2D, a static mirror on
-``/arm`` flips y for display only (rerun draws y downwards, rerun-io/rerun#1387).
+``/arm`` flips y for display only (rerun draws y downwards, rerun-io/rerun#1387). A URDF arm also
+gets its links' visual geometry (``alcpso.recording_visuals``), so that it looks like the robot.
 """
 
 from __future__ import annotations
@@ -12,6 +13,8 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+from .recording_visuals import log_visuals
 
 if TYPE_CHECKING:  # pragma: no cover
     from .environment import Environment
@@ -64,7 +67,8 @@ def log_arm(rr, rec, trajectory, arm, t, index, path_xy, plan_points_xy) -> None
     """The arm at every sample time ``t`` (``index``, its time column), and the static scene.
 
     In the arm's own frame, mm: ``/arm/links``, ``/arm/joints``, ``/arm/tip`` and ``/arm/trace`` over
-    time; ``/arm/path``, ``/arm/plan_points`` and ``/arm/knots`` static.
+    time; ``/arm/path``, ``/arm/plan_points`` and ``/arm/knots`` static; a URDF arm's visual geometry
+    under ``/arm/visuals`` (``alcpso.recording_visuals``).
     """
     dim = arm.dimension
     Points, Strips = (rr.Points2D, rr.LineStrips2D) if dim == 2 else (rr.Points3D, rr.LineStrips3D)
@@ -105,9 +109,12 @@ def log_arm(rr, rec, trajectory, arm, t, index, path_xy, plan_points_xy) -> None
                                 labels=[f"k{i + 1}{'*' if i in virtual else ''}" for i in range(len(knots))],
                                 show_labels=False),
             static=True, strict=True)
+    if hasattr(arm, "link_placements"):                              # a URDF arm: its links' geometry too
+        log_visuals(rr, rec, arm, q, index)
 
 
-def bounds(trajectory, t, arm, path_xy, plan_points_xy) -> tuple[tuple[float, float], tuple[float, float]] | None:
+def bounds(trajectory, t, arm, path_xy,
+           plan_points_xy) -> tuple[tuple[float, float], tuple[float, float]] | None:
     """x and y range of everything the arm view draws, with a margin; y symmetric, so the range
     is right whether or not the mirror on /arm is applied. None in 3D (the 3D view frames itself)."""
     if arm is None or arm.dimension != 2:

@@ -243,6 +243,9 @@ def urdf_chain(path, base_link: str, tip_link: str) -> list[str]:
     return names
 
 
+_MM = np.array([[1.0, 1.0, 1.0, 1000.0]] * 3 + [[0.0, 0.0, 0.0, 1.0]])     # a placement's metres to mm
+
+
 class URDFArm:
     """The chain ``base_link`` → ``tip_link`` of a URDF file, with Pinocchio's kinematics.
 
@@ -324,6 +327,17 @@ class URDFArm:
 
     def orientation(self, q) -> np.ndarray:
         return self._each(q, lambda x: self._placements(x)[2].rotation, (3, 3))
+
+    def link_placements(self, q, links) -> np.ndarray:
+        """Homogeneous 4 x 4 placements of the named links in the base link's frame (translation in mm),
+        shape (..., len(links), 4, 4): where a recording draws each link's visual geometry."""
+        ids = [self.model.getFrameId(name) for name in links]
+
+        def one(x):
+            base, _, _ = self._placements(x)
+            return np.array([base.actInv(self.data.oMf[i]).homogeneous for i in ids]) * _MM
+
+        return self._each(q, one, (len(ids), 4, 4))
 
     def _jac6(self, x) -> np.ndarray:
         pin = self._pin

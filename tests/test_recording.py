@@ -266,3 +266,63 @@ def test_cli_solve_rrd(tmp_path):
     assert "| method | sqp |" in text and "| seed | 7 |" in text
     code, _, err = _stub_cli("solve", "--rate", "2")
     assert code == 2 and "--rate goes with --csv or --rrd" in err
+
+
+def test_urdf_visuals_read_primitives_and_meshes(tmp_path):
+    """Every URDF geometry is read with its origin and colour; a mesh not found is left out, with a
+    warning."""
+    from alcpso.recording_visuals import urdf_visuals
+
+    (tmp_path / "meshes").mkdir()
+    (tmp_path / "meshes" / "part.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    (tmp_path / "arm.urdf").write_text("""<robot name="t">
+      <material name="red"><color rgba="1 0 0 1"/></material>
+      <link name="a">
+        <visual><origin xyz="0 0 0.5" rpy="0 1.5707963267948966 0"/>
+          <geometry><box size="0.1 0.2 0.3"/></geometry><material name="red"/></visual>
+        <visual><geometry><sphere radius="0.05"/></geometry></visual>
+      </link>
+      <link name="b">
+        <visual><geometry><cylinder radius="0.04" length="0.3"/></geometry>
+          <material name="x"><color rgba="0 0 1 0.5"/></material></visual>
+        <visual><geometry><mesh filename="package://t/meshes/part.obj" scale="0.001 0.001 0.001"/>
+          </geometry></visual>
+        <visual><geometry><mesh filename="package://t/meshes/gone.stl"/></geometry></visual>
+      </link>
+      <link name="c"><visual><geometry><sphere radius="1"/></geometry></visual></link>
+    </robot>""")
+    with pytest.warns(RuntimeWarning, match="gone.stl.*not found"):
+        v = urdf_visuals(tmp_path / "arm.urdf", ["a", "b"])
+    assert [(x.link, x.kind) for x in v] == [("a", "box"), ("a", "sphere"), ("b", "cylinder"), ("b", "mesh")]
+    assert v[0].size == (0.1, 0.2, 0.3) and v[0].color == (255, 0, 0, 255) and v[1].color is None
+    np.testing.assert_allclose(v[0].origin[:3, 3], [0, 0, 0.5])
+    np.testing.assert_allclose(v[0].origin[:3, :3] @ [0, 0, 1], [1, 0, 0], atol=1e-12)   # pitch: z to x
+    assert v[2].size == (0.04, 0.3) and v[2].color == (0, 0, 255, 128)
+    assert v[3].mesh == tmp_path / "meshes" / "part.obj" and v[3].size == (0.001, 0.001, 0.001)
+
+
+def test_urdf_arm_is_drawn_with_its_visuals(tmp_path):
+    """The UR5's cylinders move with its links: each link's transform over time is Pinocchio's placement."""
+    pytest.importorskip("pinocchio")
+    from alcpso import environment, resources
+    from alcpso.problem import TimeJerkProblem
+    from alcpso.robot import from_environment
+
+    env = environment.load(resources.data("problems", "ur5_polyline.toml"))
+    problem = TimeJerkProblem.from_environment(env)
+    h = problem.uniform_start()
+    f = recording.record_solution(tmp_path / "ur5.rrd", problem, h, env, rate_hz=RATE)
+    entities = _read(f)
+    links = ["base_link", "shoulder_pan_link", "shoulder_lift_link", "elbow_link", "wrist_1_link",
+             "wrist_2_link", "wrist_3_link"]
+    assert {f"/arm/visuals/{link}" for link in links} <= set(entities)
+    assert "/arm/links" in entities                                       # the sticks stay
+    cylinder = entities["/arm/visuals/shoulder_lift_link/1"]["static"]
+    names = {n for b in cylinder for n in b.schema.names}
+    assert {"Cylinders3D:lengths", "Cylinders3D:radii", "Transform3D:translation"} <= names
+    b = entities["/arm/visuals/elbow_link"]["temporal"]
+    t = np.concatenate([x.column("time").cast(pa.int64()).to_numpy() for x in b]) / 1e9
+    xyz = np.array([row[0] for x in b for row in x.column("Transform3D:translation").to_pylist()])
+    arm = from_environment(env.robot)
+    want = arm.link_placements(np.deg2rad(problem.trajectory(h)(t, 0)), ["elbow_link"])[:, 0, :3, 3]
+    np.testing.assert_allclose(xyz, want, atol=0.01)
