@@ -3,9 +3,10 @@
 Data flows one way: environment -> robot & path -> plan points -> problem -> solver -> trajectory.
 """
 
-from .environment import Environment, load
+from .environment import load
 from .errors import AlcpsoError, InputError, NotebookFailed
 from .problem import Evaluation, TimeJerkProblem
+from .schema import Environment
 from .trajectory import Trajectory
 
 __version__ = "0.1.0"

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import paths, robot
+
 DEFAULT_RATE_HZ = 1000.0
 
 
@@ -51,8 +53,8 @@ def plan_point_times(trajectory) -> np.ndarray:
     -------
     numpy.ndarray (plan points,), s
 
-    Example
-    -------
+    Examples
+    --------
     >>> from alcpso import environment, problem
     >>> prob = problem.TimeJerkProblem.from_environment(environment.load())
     >>> plan_point_times(prob.trajectory(prob.uniform_start())).tolist()
@@ -82,8 +84,8 @@ def path_deviation(trajectory, arm, path, *, rate_hz: float = DEFAULT_RATE_HZ) -
     -------
     Deviation
 
-    Example
-    -------
+    Examples
+    --------
     >>> import numpy as np
     >>> from alcpso import accuracy, environment, problem, robot, paths
     >>> env = environment.load()
@@ -109,7 +111,7 @@ def from_environment(env, trajectory, *, rate_hz: float = DEFAULT_RATE_HZ) -> De
 
     Parameters
     ----------
-    env : alcpso.environment.Environment
+    env : alcpso.schema.Environment
     trajectory : alcpso.trajectory.Trajectory
     rate_hz : float
 
@@ -117,8 +119,8 @@ def from_environment(env, trajectory, *, rate_hz: float = DEFAULT_RATE_HZ) -> De
     -------
     Deviation or None
 
-    Example
-    -------
+    Examples
+    --------
     >>> from alcpso import accuracy, environment, problem
     >>> env = environment.load()
     >>> prob = problem.TimeJerkProblem.from_environment(env)
@@ -127,8 +129,6 @@ def from_environment(env, trajectory, *, rate_hz: float = DEFAULT_RATE_HZ) -> De
     """
     if env.robot is None or env.path is None:
         return None
-    from . import paths, robot
-
     arm = robot.from_environment(env.robot)
     start_tip = arm.forward(np.deg2rad(np.asarray(env.robot.start_deg)))
     return path_deviation(trajectory, arm, paths.from_environment(env.path, start_tip), rate_hz=rate_hz)

@@ -18,10 +18,8 @@ import time
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from . import environment
+from . import paths, robot, schema
 from .errors import InputError
-from .paths import CirclePath  # noqa: F401  (its home was here)
-from .robot import PlanarArm  # noqa: F401
 
 _PROGRESS_AFTER_S = 2.0       # a run longer than this reports its progress on stderr, every 2 s
 
@@ -47,7 +45,7 @@ def _orientation_error(arm, R_d, q) -> np.ndarray:
     return 0.5 * np.cross(R.T, R_d.T).sum(axis=0)
 
 
-def _tasks(arm, settings: environment.IKSettings, q0: np.ndarray):
+def _tasks(arm, settings: schema.IKSettings, q0: np.ndarray):
     """The rows beyond the tip position: (jacobian(q), error(q)) functions, or None."""
     if settings.task == "pose":
         R_d = arm.orientation(q0)
@@ -70,8 +68,8 @@ def check_reach(arm, q0: np.ndarray, path) -> None:
         Start configuration in radians (where the first joint is).
     path : a path of ``alcpso.paths``
 
-    Example
-    -------
+    Examples
+    --------
     >>> from alcpso import environment, ik
     >>> arm, path = ik.task_of(environment.load())
     >>> ik.check_reach(arm, np.zeros(3), path)      # the paper's circle is within 4590 mm
@@ -91,7 +89,7 @@ def check_reach(arm, q0: np.ndarray, path) -> None:
         raise InputError(f"[path] the path leaves the arm's reach by {out[k]:.1f} mm at {_where(path, t[k])}")
 
 
-def bring_to_start(arm, q0: np.ndarray, target: np.ndarray, settings: environment.IKSettings,
+def bring_to_start(arm, q0: np.ndarray, target: np.ndarray, settings: schema.IKSettings,
                    iterations: int = 200) -> np.ndarray:
     """Iterated damped least squares from q0 (radians) until the tip is on ``target`` (to 1e-9 mm),
     the nearest such configuration in the sense of the joint weights.
@@ -101,7 +99,7 @@ def bring_to_start(arm, q0: np.ndarray, target: np.ndarray, settings: environmen
     arm : PlanarArm, DHArm or URDFArm
     q0 : numpy.ndarray (L,), radians
     target : numpy.ndarray (dimension,), mm
-    settings : environment.IKSettings
+    settings : alcpso.schema.IKSettings
         ``damping`` and ``joint_weights`` are used.
     iterations : int
         At most this many steps, then an InputError saying how far the tip stayed.
@@ -110,8 +108,8 @@ def bring_to_start(arm, q0: np.ndarray, target: np.ndarray, settings: environmen
     -------
     numpy.ndarray (L,), radians
 
-    Example
-    -------
+    Examples
+    --------
     >>> from alcpso import environment, ik
     >>> env = environment.load()
     >>> arm, _ = ik.task_of(env)
@@ -135,7 +133,7 @@ def bring_to_start(arm, q0: np.ndarray, target: np.ndarray, settings: environmen
                      "away (out of reach, or a singular start)")
 
 
-def solve_ik(arm, q0_deg, path, settings: environment.IKSettings, times, *, progress=None) -> np.ndarray:
+def solve_ik(arm, q0_deg, path, settings: schema.IKSettings, times, *, progress=None) -> np.ndarray:
     """Joint angles (len(times), L) in degrees along the path, from eq. (11) integrated from q0.
 
     q̇ = W_v⁻¹ Jᵀ (J W_v⁻¹ Jᵀ + λ² W⁻¹)⁻¹ (Ẋ_d + K e), with J = [tip Jacobian (mm/rad); task rows]
@@ -158,7 +156,7 @@ def solve_ik(arm, q0_deg, path, settings: environment.IKSettings, times, *, prog
     q0_deg : array_like (L,)
         Start configuration, degrees.
     path : a path of ``alcpso.paths`` (CirclePath, SpaceCircle, Polyline)
-    settings : environment.IKSettings
+    settings : alcpso.schema.IKSettings
     times : array_like
         Times (s) at which to report the joints, in any order.
 
@@ -166,8 +164,8 @@ def solve_ik(arm, q0_deg, path, settings: environment.IKSettings, times, *, prog
     -------
     numpy.ndarray (len(times), L), degrees
 
-    Example
-    -------
+    Examples
+    --------
     >>> from alcpso import environment, robot, paths
     >>> from alcpso.ik import solve_ik
     >>> env = environment.load()
@@ -280,27 +278,25 @@ def solve_ik(arm, q0_deg, path, settings: environment.IKSettings, times, *, prog
     return np.rad2deg(out)
 
 
-def task_of(env: environment.Environment):
+def task_of(env: schema.Environment):
     """The arm and the path of an environment with [robot] and [path].
 
     Parameters
     ----------
-    env : environment.Environment
+    env : alcpso.schema.Environment
 
     Returns
     -------
     (arm, path)
         ``robot.from_environment(env.robot)`` and ``paths.from_environment(env.path, start tip)``.
 
-    Example
-    -------
+    Examples
+    --------
     >>> from alcpso import environment, ik
     >>> arm, path = ik.task_of(environment.load())
     >>> arm.joints, path.dimension
     (3, 2)
     """
-    from . import paths, robot
-
     if env.robot is None or env.path is None:
         raise InputError(f"{env.source}: plan points from the inverse kinematics need the sections "
                          "[robot] and [path]")
@@ -312,7 +308,7 @@ def task_of(env: environment.Environment):
         raise InputError(f"{env.source}: {e}") from None
 
 
-def path_plan_points(env: environment.Environment) -> tuple[np.ndarray, np.ndarray]:
+def path_plan_points(env: schema.Environment) -> tuple[np.ndarray, np.ndarray]:
     """The plan times (s) and the IK's plan points (joints, points) in degrees along the path."""
     arm, path = task_of(env)
     times = path.plan_times()
@@ -322,7 +318,7 @@ def path_plan_points(env: environment.Environment) -> tuple[np.ndarray, np.ndarr
         raise InputError(f"{env.source}: {e}") from None
 
 
-def plan_points(env: environment.Environment) -> np.ndarray:
+def plan_points(env: schema.Environment) -> np.ndarray:
     """Plan points (joints, points) in degrees: the environment's table, or the IK along its path."""
     if env.waypoints.source == "table":
         return np.asarray(env.waypoints.joints_deg, dtype=float)

@@ -4,15 +4,12 @@ exactly where they mean something (docs/formulation.md, "When a task is the pape
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 
 from . import resources
 from .errors import InputError
-
-if TYPE_CHECKING:  # pragma: no cover
-    from .environment import Environment
+from .ik import plan_points as task_points
+from .schema import Environment
 
 DATA = resources.data("paper")
 TABLES = (1, 2, 3, 4)
@@ -51,7 +48,7 @@ def h(n: int, label: str) -> np.ndarray:
     return t.loc[rows, label].to_numpy(dtype=float)
 
 
-def is_papers_task(env: "Environment", waypoints: np.ndarray | None = None) -> bool:
+def is_papers_task(env: Environment, waypoints: np.ndarray | None = None) -> bool:
     """True when ``env`` poses the paper's problem: 3 joints, plan points within 0.3 deg of Table 1,
     limits 3 deg/s, 3 deg/s², 5 deg/s³ on every joint, T_m = 60 s and alpha = 100 (any weightings).
 
@@ -64,8 +61,6 @@ def is_papers_task(env: "Environment", waypoints: np.ndarray | None = None) -> b
     >>> paper.is_papers_task(alcpso.load())
     True
     """
-    from .ik import plan_points as task_points
-
     lim, ref = env.limits, plan_points()
     if env.joints != ref.shape[0] or env.objective.alpha != 100.0 or lim.total_time_s != 60.0:
         return False

@@ -19,7 +19,7 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from . import environment
+from . import schema
 from .errors import InputError
 
 
@@ -132,12 +132,38 @@ class _Arc(_TimeLaw):
         return float(self.radius_mm * np.deg2rad(self.turn_deg))
 
 
+def check_arc_ramps(ramp_deg: float, turn_deg: float) -> None:
+    """The ramps of an arc fit in its turn (they may meet in the middle); ValueError if not."""
+    if 2 * ramp_deg > turn_deg:
+        raise ValueError(f"ramp_deg ({ramp_deg:g}) must be at most half of turn_deg ({turn_deg:g})")
+
+
+def arc_lengths(points) -> np.ndarray:
+    """The arc length at each point of a polyline (0 at the first), mm."""
+    p = np.asarray(points, dtype=float)
+    return np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
+
+
+def zero_segment(points) -> int | None:
+    """The index k of the first segment from point k to k + 1 of zero length, or None."""
+    p = np.asarray(points, dtype=float)
+    same = np.all(p[1:] == p[:-1], axis=1)
+    return int(np.argmax(same)) if same.any() else None
+
+
+def check_segment_ramps(ramp_mm: float, length_mm: float) -> None:
+    """The ramps of a line or polyline fit in its length; ValueError if not."""
+    if 2 * ramp_mm > length_mm:
+        raise ValueError(f"ramp_mm ({ramp_mm:g}) must be at most half of the path's length "
+                         f"({length_mm:g} mm)")
+
+
 def _unit(v: np.ndarray) -> np.ndarray:
     return v / np.linalg.norm(v)
 
 
 @dataclass(frozen=True)
-class CirclePath(environment.Path, _Arc):
+class CirclePath(schema.Path, _Arc):
     """A counter-clockwise arc of a circle in the plane, travelled by the trapezoidal law of its
     central angle α(t) (the ``[path]`` section of the paper's task).
 
@@ -153,14 +179,14 @@ class CirclePath(environment.Path, _Arc):
                              "start configuration when the environment leaves it out)")
         if not (self.radius_mm > 0 and self.turn_deg > 0 and self.ramp_deg > 0 and self.ramp_time_s > 0):
             raise ValueError("radius, turn, ramp angle and ramp time must be positive")
-        if 2 * self.ramp_deg > self.turn_deg:
-            raise ValueError(f"ramp_deg ({self.ramp_deg:g}) must be at most half of turn_deg ({self.turn_deg:g})")
+        check_arc_ramps(self.ramp_deg, self.turn_deg)
         if self.plan_points < 2:
             raise ValueError(f"plan_points must be >= 2, got {self.plan_points}")
 
     @classmethod
-    def from_environment(cls, path: environment.Path) -> "CirclePath":
-        return cls(**{f.name: getattr(path, f.name) for f in fields(environment.Path)})
+    def from_environment(cls, path: schema.Path) -> "CirclePath":
+        """The arc of a validated [path] section (which has a start_angle_deg)."""
+        return cls(**{f.name: getattr(path, f.name) for f in fields(schema.Path)})
 
     dimension = 2
 
@@ -172,10 +198,6 @@ class CirclePath(environment.Path, _Arc):
     def angle_rate(self, t) -> np.ndarray:
         """α̇(t) in deg/s; zero outside [0, duration]."""
         return self.travel_rate(t)
-
-    def plan_angles(self) -> np.ndarray:
-        """The ``plan_points`` equally spaced values of α, both ends included, degrees."""
-        return self.plan_parameters()
 
     def point(self, alpha) -> np.ndarray:
         th = np.deg2rad(self.start_angle_deg + np.asarray(alpha, dtype=float))
@@ -240,8 +262,7 @@ class SpaceCircle(_Arc):
             raise ValueError(f"normal must be 3 values of nonzero length, got {self.normal!r}")
         if not (self.radius_mm > 0 and self.turn_deg > 0 and self.ramp_deg > 0 and self.ramp_time_s > 0):
             raise ValueError("radius, turn, ramp angle and ramp time must be positive")
-        if 2 * self.ramp_deg > self.turn_deg:
-            raise ValueError(f"ramp_deg ({self.ramp_deg:g}) must be at most half of turn_deg ({self.turn_deg:g})")
+        check_arc_ramps(self.ramp_deg, self.turn_deg)
         n = _unit(n)
         w = np.asarray(self.start_tip, dtype=float) - np.asarray(self.center_mm, dtype=float)
         w = w - (w @ n) * n
@@ -281,17 +302,14 @@ class Polyline(_TimeLaw):
         p = np.asarray(self.points_mm, dtype=float)
         if p.ndim != 2 or p.shape[0] < 2 or p.shape[1] not in (2, 3):
             raise ValueError(f"a polyline needs at least 2 points of 2 or 3 coordinates, got shape {p.shape}")
-        seg = np.linalg.norm(np.diff(p, axis=0), axis=1)
-        if np.any(seg == 0):
-            k = int(np.argmax(seg == 0))
+        k = zero_segment(p)
+        if k is not None:
             raise ValueError(f"points {k + 1} and {k + 2} are equal: a segment of zero length")
         object.__setattr__(self, "_p", p)
-        object.__setattr__(self, "_s", np.concatenate([[0.0], np.cumsum(seg)]))
+        object.__setattr__(self, "_s", arc_lengths(p))
         if not (self.ramp_mm > 0 and self.ramp_time_s > 0):
             raise ValueError("ramp_mm and ramp_time_s must be positive")
-        if 2 * self.ramp_mm > self.length_mm:
-            raise ValueError(f"ramp_mm ({self.ramp_mm:g}) must be at most half of the path's length "
-                             f"({self.length_mm:g} mm)")
+        check_segment_ramps(self.ramp_mm, self.length_mm)
 
     @property
     def dimension(self) -> int:
@@ -346,7 +364,7 @@ def from_environment(path, start_tip=None):
 
     Parameters
     ----------
-    path : environment.Path or environment.Segments
+    path : alcpso.schema.Path or alcpso.schema.Segments
         The validated section.
     start_tip : array_like, optional
         The tip at the robot's start configuration (mm): a circle in space starts where it projects
@@ -356,14 +374,14 @@ def from_environment(path, start_tip=None):
     -------
     CirclePath, SpaceCircle or Polyline
 
-    Example
-    -------
+    Examples
+    --------
     >>> from alcpso import environment, paths
     >>> p = paths.from_environment(environment.load().path)
     >>> round(p.length_mm, 3), p.plan_times().size
     (2513.274, 7)
     """
-    if isinstance(path, environment.Segments):
+    if isinstance(path, schema.Segments):
         try:
             return Polyline(path.points_mm, path.ramp_mm, path.ramp_time_s, path.plan_points)
         except ValueError as e:

@@ -13,8 +13,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import spline
-from .environment import MAX_MAGNITUDE, MIN_H, Environment, Limits, check_alpha, check_k_t
+from .environment import check_alpha, check_k_t
 from .errors import InputError
+from .schema import MAX_MAGNITUDE, MIN_H, Environment, Limits
+from .trajectory import Trajectory
 
 
 # Spline values (knots x joints x rows) per block of ``evaluate``: arrays of at most 125 KiB, below
@@ -81,7 +83,7 @@ class TimeJerkProblem:
     def from_environment(cls, env: Environment, k_t: float | None = None,
                          alpha: float | None = None) -> "TimeJerkProblem":
         """The problem of an environment; K_T defaults to the first weighting of [objective] k_t."""
-        from .ik import plan_points
+        from .ik import plan_points          # here, so that `import alcpso` does not load scipy
 
         return cls(plan_points(env), env.limits, env.objective.alpha if alpha is None else alpha,
                    env.objective.k_t[0] if k_t is None else k_t)
@@ -205,8 +207,8 @@ class TimeJerkProblem:
         Smooth
             f (P,), c (P, m), and df, dc when asked.
 
-        Example
-        -------
+        Examples
+        --------
         >>> from alcpso import environment
         >>> p = TimeJerkProblem.from_environment(environment.load(), k_t=0.5)
         >>> s = p.smooth(p.uniform_start(), jacobian=True)
@@ -268,6 +270,4 @@ class TimeJerkProblem:
 
     def trajectory(self, h):
         """The solved spline for one interval vector, callable at any times."""
-        from .trajectory import Trajectory
-
         return Trajectory.from_knots(self.knots(h), 0)

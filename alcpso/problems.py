@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import environment, resources, spline
+from . import environment, resources, schema, spline
 from .errors import InputError
 
 # Random tasks: the nominal duration per interval (s), the range of the per-joint limit factors
@@ -40,7 +40,7 @@ def suite() -> list[Path]:
     return sorted(resources.data("problems").glob("*.toml"))
 
 
-def task(name: str) -> environment.Environment:
+def task(name: str) -> schema.Environment:
     """One suite task by its file stem (``"paper"``, ``"circle_25"``, ...), loaded and validated.
 
     Parameters
@@ -50,7 +50,7 @@ def task(name: str) -> environment.Environment:
 
     Returns
     -------
-    alcpso.environment.Environment
+    alcpso.schema.Environment
 
     Example
     -------
@@ -101,7 +101,7 @@ def random_raw(joints: int, points: int, seed: int) -> dict:
     }
 
 
-def random_task(joints: int, points: int, seed: int) -> environment.Environment:
+def random_task(joints: int, points: int, seed: int) -> schema.Environment:
     """A feasible but tight task of any size, a pure function of (joints, points, seed).
 
     Each joint's plan points are a sum of three low harmonics with random amplitudes and phases
@@ -120,7 +120,7 @@ def random_task(joints: int, points: int, seed: int) -> environment.Environment:
 
     Returns
     -------
-    alcpso.environment.Environment
+    alcpso.schema.Environment
         With K_T weightings 1, 0.5 and 0.
 
     Example

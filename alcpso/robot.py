@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import environment
+from . import schema
 from .errors import InputError
 
 
@@ -36,7 +36,7 @@ class PlanarArm:
         object.__setattr__(self, "link_lengths_mm", lengths)
 
     @classmethod
-    def from_environment(cls, robot: environment.Robot) -> "PlanarArm":
+    def from_environment(cls, robot: schema.Robot) -> "PlanarArm":
         return cls(tuple(robot.link_lengths_mm))
 
     @property
@@ -120,7 +120,7 @@ class DHArm:
         object.__setattr__(self, "rows", rows)
 
     @classmethod
-    def from_environment(cls, robot: environment.Robot) -> "DHArm":
+    def from_environment(cls, robot: schema.Robot) -> "DHArm":
         return cls(tuple(robot.dh))
 
     @property
@@ -196,8 +196,8 @@ def urdf_chain(path, base_link: str, tip_link: str) -> list[str]:
     list of str
         The names of the revolute and continuous joints, base first.
 
-    Example
-    -------
+    Examples
+    --------
     >>> from alcpso import resources
     >>> urdf_chain(resources.data("robots", "ur5.urdf"), "base_link", "tool0")[:2]
     ['shoulder_pan_joint', 'shoulder_lift_joint']
@@ -274,7 +274,7 @@ class URDFArm:
         self.joint_names = tuple(names)
 
     @classmethod
-    def from_environment(cls, robot: environment.Robot) -> "URDFArm":
+    def from_environment(cls, robot: schema.Robot) -> "URDFArm":
         return cls(robot.urdf, robot.base_link, robot.tip_link)
 
     @property
@@ -339,20 +339,20 @@ class URDFArm:
         return self._each(q, lambda x: self._jac6(x)[3:], (3, self.joints))
 
 
-def from_environment(robot: environment.Robot):
+def from_environment(robot: schema.Robot):
     """The arm of an environment's ``[robot]`` section.
 
     Parameters
     ----------
-    robot : environment.Robot
+    robot : alcpso.schema.Robot
         The validated section; ``model`` picks the kind ("planar", "dh" or "urdf").
 
     Returns
     -------
     PlanarArm, DHArm or URDFArm
 
-    Example
-    -------
+    Examples
+    --------
     >>> import numpy as np
     >>> from alcpso import environment, robot
     >>> arm = robot.from_environment(environment.load().robot)

@@ -199,8 +199,8 @@ def tangent(H: np.ndarray, waypoints: np.ndarray, dH: np.ndarray | None = None) 
     dqk, dMk : (D, n + 1, N, P) arrays
         Derivatives of the knot positions and accelerations along each direction.
 
-    Example
-    -------
+    Examples
+    --------
     >>> import numpy as np
     >>> W = np.array([[0.0, 10.0, 5.0]])
     >>> H = np.array([[1.0, 2.0, 1.5, 1.0]])

@@ -5,9 +5,10 @@
 
 from __future__ import annotations
 
-from ..environment import Environment, check_seed, load
+from ..environment import check_seed, load
 from ..errors import InputError
 from ..problem import TimeJerkProblem
+from ..schema import Environment
 from .result import FEASIBILITY_TOL, History, Result
 
 # "recommended" (the default) is this package's choice for any task; "alcpso" is the paper's algorithm.

@@ -27,7 +27,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..environment import ALCPSOSettings
+from ..schema import ALCPSOSettings
 from ..problem import TimeJerkProblem
 from .cpso import cpso
 from .result import History, Result

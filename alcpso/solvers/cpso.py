@@ -29,7 +29,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..environment import EDGES
+from ..schema import EDGES
 
 
 def constriction(c1: float, c2: float) -> float:

@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from ..environment import PenaltySettings
+from ..schema import PenaltySettings
 from ..problem import TimeJerkProblem
 from .cpso import cpso
 from .result import History, Result

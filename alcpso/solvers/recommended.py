@@ -28,7 +28,7 @@ import time
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from ..environment import RecommendedSettings, SQPSettings
+from ..schema import RecommendedSettings, SQPSettings
 from ..problem import TimeJerkProblem
 from .result import FEASIBILITY_TOL, Result
 from .space import FeasibleSampler

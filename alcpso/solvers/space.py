@@ -9,7 +9,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..environment import MIN_H
+from ..schema import MIN_H
 from ..problem import TimeJerkProblem
 
 

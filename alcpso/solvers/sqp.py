@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from ..environment import SQPSettings
+from ..schema import SQPSettings
 from ..problem import TimeJerkProblem
 from .result import FEASIBILITY_TOL, History, Result
 from .slsqp import minimize_many
