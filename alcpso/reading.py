@@ -92,8 +92,8 @@ def field_value(where: str, section: str, f: Field, value: Any) -> Any:
             raise InputError(f"{where}: [{section}] {f.name} must be a non-empty string, got {value!r}")
         choices = rules.get("choices")
         if choices is not None and value not in choices:
-            raise InputError(f"{where}: [{section}] {f.name} must be one of {', '.join(choices)}, "
-                             f"got {value!r}")
+            said = rules.get("said", "one of " + ", ".join(choices))
+            raise InputError(f"{where}: [{section}] {f.name} must be {said}, got {value!r}")
         out = value
     else:
         out = number(where, section, f.name, value, positive=sign == "positive",

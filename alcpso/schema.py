@@ -9,7 +9,7 @@ with the field in ``metadata``:
   numbers) or ``None``;
 - ``minimum``: the least value of a whole number (default 1);
 - ``empty``: a list may be empty (default: it may not);
-- ``choices``: the strings allowed;
+- ``choices``: the strings allowed (``said``: how the message lists them, default "one of a, b");
 - ``rule``: ``(test, message)``, a further test of the value and the message when it fails
   (``{value}`` in it is the value read).
 """
@@ -200,7 +200,7 @@ class IKSettings:
                                            "must lie in [1e-13, 1) (the ODE solver cannot go below machine "
                                            "precision), got {value:g}")})
     atol: float
-    task: str = field(default="position", metadata={"choices": IK_TASKS})
+    task: str = field(default="position", metadata={"choices": IK_TASKS, "said": '"position" or "pose"'})
     tolerance_mm: float = 0.1
     max_evaluations: int = 20000
 

@@ -100,10 +100,6 @@ class Knots:
         v0 = (self.qk[1:] - self.qk[:-1]) / h - h * (2.0 * M0 + M1) / 6.0
         return v0.transpose(2, 1, 0), (v0 + h * (M0 + M1) / 2.0).transpose(2, 1, 0)
 
-    def max_abs_velocity(self) -> np.ndarray:
-        """(P, N) max |v| over the whole trajectory."""
-        return self.extrema()[0]
-
     def coefficients(self) -> np.ndarray:
         """(P, 4, n, N) power-basis coefficients per interval, highest power first (scipy PPoly layout)."""
         h = self.h.T[:, None, :]

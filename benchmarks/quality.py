@@ -22,7 +22,7 @@ import tomllib
 
 import numpy as np
 
-from alcpso import environment, report, study
+from alcpso import environment, report, schema, study
 from alcpso.errors import InputError
 
 from common import log
@@ -57,7 +57,7 @@ def parse_set(items: list[str], section: str) -> dict[str, dict]:
     return out
 
 
-def make_env(problem: str, env_path: str | None, overrides: dict) -> environment.Environment:
+def make_env(problem: str, env_path: str | None, overrides: dict) -> schema.Environment:
     """The environment to study, with the overrides merged before validation (as the notebooks do)."""
     if problem == "paper":
         return environment.load(env_path, overrides)
@@ -65,8 +65,7 @@ def make_env(problem: str, env_path: str | None, overrides: dict) -> environment
     for sec, values in overrides.items():
         raw[sec] = {**raw.get(sec, {}), **values}
     shown = ", ".join(f"{s}.{k}={v!r}" for s, kv in overrides.items() for k, v in kv.items())
-    return environment.from_dict(raw, source="benchmarks/quality.py other problem"
-                                 + (f" (overrides: {shown})" if shown else ""))
+    return environment.from_dict(raw, source="benchmarks/quality.py other problem", overrides=shown)
 
 
 def main(argv=None) -> int:

@@ -11,8 +11,8 @@ import dataclasses
 import statistics
 import time
 
-from alcpso.environment import Environment
 from alcpso.problem import TimeJerkProblem
+from alcpso.schema import Environment
 from alcpso.solvers import solve
 
 from common import log

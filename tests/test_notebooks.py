@@ -21,7 +21,8 @@ import pandas as pd
 import pytest
 
 from alcpso import TimeJerkProblem, cli, load, paper, report, reproduce, study
-from alcpso.ik import CirclePath, solve_ik
+from alcpso.ik import solve_ik
+from alcpso.paths import CirclePath
 from alcpso.robot import PlanarArm
 
 REPO = Path(__file__).resolve().parents[1]

@@ -7,8 +7,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from alcpso import environment, paper
-from alcpso.ik import CirclePath, plan_points, solve_ik
+from alcpso import environment, paper, schema
+from alcpso.ik import plan_points, solve_ik
+from alcpso.paths import CirclePath
 from alcpso.robot import PlanarArm
 
 
@@ -157,7 +158,7 @@ def test_ik_answers_in_the_order_asked(env, arm, path):
 
 
 def test_ik_reproduces_table_1(env):
-    ik_env = env.with_changes(waypoints=environment.Waypoints("ik", None))
+    ik_env = env.with_changes(waypoints=schema.Waypoints("ik", None))
     ours = plan_points(ik_env)
     table = paper.table(1).to_numpy()
     assert ours.shape == table.shape == (3, 7)

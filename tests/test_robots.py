@@ -11,7 +11,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from alcpso import accuracy, cli, environment, ik, paths, resources, robot
+from alcpso import accuracy, cli, environment, ik, paths, resources, robot, schema
 from alcpso.errors import InputError
 from alcpso.problem import TimeJerkProblem
 from alcpso.robot import DHArm, PlanarArm
@@ -171,7 +171,7 @@ task_weights = {{weights}}
     assert a.shape == b.shape == (3, 7)
     np.testing.assert_allclose(b, a, atol=1e-6)
     # and the planar circle without start_angle_deg is the paper's (its start tip is 0.06 mm below y = 0)
-    np.testing.assert_allclose(a, ik.plan_points(env.with_changes(waypoints=environment.Waypoints("ik", None))),
+    np.testing.assert_allclose(a, ik.plan_points(env.with_changes(waypoints=schema.Waypoints("ik", None))),
                                atol=0.02)
 
 
@@ -250,7 +250,7 @@ def test_space_circle_starts_at_the_projection():
 # -- path accuracy ---------------------------------------------------------------------------------
 
 def one_link_problem(q_deg, h=None):
-    limits = environment.Limits((100.0,), (100.0,), (1000.0,), 100.0)
+    limits = schema.Limits((100.0,), (100.0,), (1000.0,), 100.0)
     return TimeJerkProblem(np.array([q_deg], dtype=float), limits, alpha=1.0, k_t=1.0)
 
 
@@ -430,7 +430,7 @@ def test_bad_input_is_one_line_and_exit_2(case, tmp_path, capsys):
 
 
 def test_tracking_error_above_the_tolerance_names_where(env, tmp_path, capsys):
-    ik_env = env.with_changes(waypoints=environment.Waypoints("ik", None), ik=replace(env.ik, tolerance_mm=1e-4))
+    ik_env = env.with_changes(waypoints=schema.Waypoints("ik", None), ik=replace(env.ik, tolerance_mm=1e-4))
     with pytest.raises(InputError) as e:
         ik.plan_points(ik_env)
     assert "above [ik] tolerance_mm = 0.0001" in str(e.value)
@@ -488,6 +488,6 @@ def test_urdf_without_pinocchio_names_the_extra(tmp_path, monkeypatch, capsys):
 def test_long_runs_report_progress(env, monkeypatch):
     monkeypatch.setattr(ik, "_PROGRESS_AFTER_S", 0.0)
     seen = []
-    arm, path = ik.task_of(env.with_changes(waypoints=environment.Waypoints("ik", None)))
+    arm, path = ik.task_of(env.with_changes(waypoints=schema.Waypoints("ik", None)))
     ik.solve_ik(arm, env.robot.start_deg, path, env.ik, path.plan_times(), progress=seen.append)
     assert seen and all(0.0 <= f <= 1.0 for f in seen) and seen == sorted(seen)

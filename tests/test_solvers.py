@@ -6,9 +6,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from alcpso.environment import Limits, load
+from alcpso.environment import load
 from alcpso.errors import InputError
 from alcpso.problem import TimeJerkProblem
+from alcpso.schema import Limits
 from alcpso.solvers import FEASIBILITY_TOL, solve
 from alcpso.solvers.alcpso import alcpso, augmented_lagrange, lagrangian
 from alcpso.solvers.cpso import constriction, cpso

@@ -5,8 +5,8 @@ import pytest
 from scipy.interpolate import CubicSpline
 
 from alcpso import spline
-from alcpso.environment import Limits
 from alcpso.problem import TimeJerkProblem
+from alcpso.schema import Limits
 
 
 def paper_rows(env):

@@ -226,8 +226,8 @@ def summary_markdown(sections: Mapping[str, Any], env: _environment.Environment,
 
 
 def _environment_name(env: _environment.Environment) -> str:
-    """The task's file stem (``my_arm``) without the overrides that ``env.source`` may carry."""
-    return Path(env.source.split(" (overrides")[0]).stem
+    """The task's file stem (``my_arm``); the label of one built in memory."""
+    return Path(env.file if env.file is not None else env.label).stem
 
 
 def _same(values) -> str:
