@@ -1,0 +1,179 @@
+"""The task sections of an environment ([robot], [path], [waypoints], [limits], [objective]) and the
+bounds every number of an environment lies within."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+# Every number of an environment (and of the CLI) lies within +-MAX_MAGNITUDE: with h >= MIN_H this keeps
+# the spline's M ~ q/h^2, its jerk ~ q/h^3 and the jerk integral far from overflow (1e12 degrees or
+# seconds is beyond any robot), so extreme input gets a message instead of NaN.
+MAX_MAGNITUDE = 1e12
+MIN_H = 1e-6           # s; the shortest interval an h may have
+MIN_TOTAL_TIME = 1e-3  # s; T_m (so that T_m / n stays above MIN_H for up to 1000 intervals)
+MAX_COUNT = 10**9      # whole numbers: particles, iterations, plan points, seeds
+
+
+@dataclass(frozen=True)
+class Robot:
+    """The ``[robot]`` section: the arm whose tip follows the path.
+
+    Attributes
+    ----------
+    link_lengths_mm : tuple of float
+        Link lengths of a planar arm, mm (empty for the other models).
+    start_deg : tuple of float
+        Start configuration, one angle per joint, degrees.
+    model : str
+        ``"planar"`` (link_lengths_mm), ``"dh"`` (the rows of ``dh``) or ``"urdf"`` (a URDF file).
+    dh : tuple of (a_mm, alpha_deg, d_mm, theta_offset_deg), optional
+        Denavit-Hartenberg rows of a ``"dh"`` arm, one per revolute joint (mm and degrees).
+    urdf : str, optional
+        The URDF file of a ``"urdf"`` arm, resolved to an absolute path.
+    base_link, tip_link : str, optional
+        The chain of a ``"urdf"`` arm, from base_link to tip_link.
+    """
+
+    link_lengths_mm: tuple[float, ...]
+    start_deg: tuple[float, ...]
+    model: str = "planar"
+    dh: tuple[tuple[float, float, float, float], ...] | None = None
+    urdf: str | None = None
+    base_link: str | None = None
+    tip_link: str | None = None
+
+    @property
+    def joints(self) -> int:
+        """The number of joints."""
+        return len(self.start_deg)
+
+    @property
+    def dimension(self) -> int:
+        """2 for a planar arm's tip, 3 for a spatial one."""
+        return 2 if self.model == "planar" else 3
+
+
+@dataclass(frozen=True)
+class Path:
+    """The ``[path]`` section of kind "circle": an arc in the plane or in space, timed by its central angle.
+
+    Attributes
+    ----------
+    center_mm : tuple of float
+        The centre, mm: 2 values (in the plane) or 3 (in space, with ``normal``).
+    radius_mm : float
+        The radius, mm.
+    start_angle_deg : float or None
+        Polar angle where a planar arc starts, degrees; None (always in space): where the start
+        configuration's tip projects onto the circle.
+    turn_deg : float
+        Central angle travelled, degrees.
+    ramp_deg : float
+        Central angle of each acceleration ramp, degrees (at most half of turn_deg).
+    ramp_time_s : float
+        Duration of each ramp, s.
+    plan_points : int
+        Plan points along the path, both ends included (at least 2).
+    normal : tuple of 3 float, optional
+        Axis of a circle in space (counter-clockwise about it); None in the plane.
+    """
+
+    center_mm: tuple[float, ...]
+    radius_mm: float
+    start_angle_deg: float | None = field(metadata={"sign": None})
+    turn_deg: float
+    ramp_deg: float
+    ramp_time_s: float
+    plan_points: int = field(metadata={"minimum": 2})
+    normal: tuple[float, float, float] | None = None
+
+    kind = "circle"
+
+    @property
+    def dimension(self) -> int:
+        """2 for a circle in the plane, 3 in space."""
+        return len(self.center_mm)
+
+
+@dataclass(frozen=True)
+class Segments:
+    """The ``[path]`` section of kind "line" or "polyline": straight segments timed by arc length.
+
+    Attributes
+    ----------
+    kind : str
+        ``"line"`` (from start_mm to end_mm) or ``"polyline"`` (through points_mm).
+    points_mm : tuple of tuple of float
+        The corners, mm, 2 (planar) or 3 (spatial) coordinates each; a line has two.
+    ramp_mm : float
+        Arc length of each acceleration ramp, mm (at most half of the path's length).
+    ramp_time_s : float
+        Duration of each ramp, s.
+    plan_points : int
+        Plan points along the path, both ends included (at least 2).
+    """
+
+    kind: str
+    points_mm: tuple[tuple[float, ...], ...]
+    ramp_mm: float
+    ramp_time_s: float
+    plan_points: int = field(metadata={"minimum": 2})
+
+    @property
+    def dimension(self) -> int:
+        """2 for a planar path, 3 for a spatial one."""
+        return len(self.points_mm[0])
+
+
+@dataclass(frozen=True)
+class Waypoints:
+    """The ``[waypoints]`` section: where the plan points come from.
+
+    Attributes
+    ----------
+    source : str
+        ``"table"`` (joints_deg as given) or ``"ik"`` (integrated from [robot], [path] and [ik]).
+    joints_deg : tuple of tuple of float or None
+        Joint angles at the plan points, degrees, shape (joints, plan points); None when source = "ik".
+    """
+
+    source: str
+    joints_deg: tuple[tuple[float, ...], ...] | None
+
+
+@dataclass(frozen=True)
+class Limits:
+    """The ``[limits]`` section: kinematic limits, one value per joint, and the time budget.
+
+    Attributes
+    ----------
+    velocity_deg_s : tuple of float
+        Velocity limit of each joint, deg/s.
+    acceleration_deg_s2 : tuple of float
+        Acceleration limit of each joint, deg/s².
+    jerk_deg_s3 : tuple of float
+        Jerk limit of each joint, deg/s³.
+    total_time_s : float
+        Upper bound T_m on the trajectory's duration, s.
+    """
+
+    velocity_deg_s: tuple[float, ...]
+    acceleration_deg_s2: tuple[float, ...]
+    jerk_deg_s3: tuple[float, ...]
+    total_time_s: float
+
+
+@dataclass(frozen=True)
+class Objective:
+    """The ``[objective]`` section: the weighted time-jerk objective.
+
+    Attributes
+    ----------
+    alpha : float
+        Elastic coefficient α of the sum of squared jerks (s⁵/deg², so that it adds to seconds).
+    k_t : tuple of float
+        Time weightings K_T in [0, 1] to run (K_J = 1 - K_T), each once.
+    """
+
+    alpha: float
+    k_t: tuple[float, ...]
