@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .environment import Limits
+from .schema import Limits
 from .errors import InputError
 from .samples import limit_arrays
 from .trajectory import ORDERS, Trajectory, sample_times
@@ -113,7 +113,7 @@ def ruckig_trajectory(plan_points_deg, limits: Limits, synchronization: str = "t
     ----------
     plan_points_deg : array (joints, points)
         Plan points, degrees.
-    limits : alcpso.environment.Limits
+    limits : alcpso.schema.Limits
         Per-joint velocity, acceleration and jerk limits (deg/s, deg/s², deg/s³).
     synchronization : {"time", "phase"}
         Ruckig's synchronisation of the joints within one motion.
@@ -294,7 +294,7 @@ def toppra_trajectory(plan_points_deg, limits: Limits, output: str = "spline", g
     ----------
     plan_points_deg : array (joints, points)
         Plan points, degrees.
-    limits : alcpso.environment.Limits
+    limits : alcpso.schema.Limits
         Per-joint limits; the jerk limits are not used.
     output : {"spline", "const_accel"}
         toppra's parametriser.

@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from .environment import Environment
+from .schema import Environment
 from .errors import InputError
 from .problem import TimeJerkProblem
 from .solvers import FEASIBILITY_TOL, METHODS

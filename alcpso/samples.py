@@ -16,7 +16,7 @@ import numpy as np
 from .files import atomic_path
 
 if TYPE_CHECKING:
-    from .environment import Limits
+    from .schema import Limits
 
 KINDS = ("velocity", "acceleration", "jerk")
 UNITS = {"velocity": "deg/s", "acceleration": "deg/s^2", "jerk": "deg/s^3"}
@@ -77,7 +77,7 @@ def check_samples(t, samples, limits: Limits) -> LimitCheck:
         Sample times, s, increasing.
     samples : mapping
         ``velocity``, ``acceleration``, ``jerk``: arrays (samples, joints).
-    limits : alcpso.environment.Limits
+    limits : alcpso.schema.Limits
         Per-joint limits.
 
     Returns
@@ -87,7 +87,7 @@ def check_samples(t, samples, limits: Limits) -> LimitCheck:
     Examples
     --------
     >>> import numpy as np
-    >>> from alcpso.environment import Limits
+    >>> from alcpso.schema import Limits
     >>> t = np.linspace(0.0, 1.0, 11)
     >>> s = {"velocity": t[:, None], "acceleration": np.ones((11, 1)), "jerk": np.zeros((11, 1))}
     >>> check_samples(t, s, Limits((2.0,), (2.0,), (1.0,), 60.0)).worst
@@ -115,7 +115,7 @@ def check_trajectory(trajectory, limits: Limits, rate_hz: float = 1000.0) -> Lim
     ----------
     trajectory : Trajectory or RetimedPath
         Anything with ``sample(rate_hz)``.
-    limits : alcpso.environment.Limits
+    limits : alcpso.schema.Limits
         Per-joint limits.
     rate_hz : float
         Samples per second.

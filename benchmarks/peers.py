@@ -39,7 +39,7 @@ import time
 import numpy as np
 
 from alcpso import peers
-from alcpso.environment import Environment
+from alcpso.schema import Environment
 from alcpso.problem import TimeJerkProblem
 from alcpso.solvers import FEASIBILITY_TOL, solve
 

@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 
 from alcpso import controllers
-from alcpso.environment import Limits
+from alcpso.schema import Limits
 from alcpso.errors import InputError
 from alcpso.ik import plan_points
 from alcpso.samples import KINDS, check_samples, check_trajectory

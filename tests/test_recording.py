@@ -271,7 +271,7 @@ def test_cli_solve_rrd(tmp_path):
 def test_urdf_visuals_read_primitives_and_meshes(tmp_path):
     """Every URDF geometry is read with its origin and colour; a mesh not found is left out, with a
     warning."""
-    from alcpso.recording_visuals import urdf_visuals
+    from alcpso.recording.visuals import urdf_visuals
 
     (tmp_path / "meshes").mkdir()
     (tmp_path / "meshes" / "part.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")

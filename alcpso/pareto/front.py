@@ -24,7 +24,7 @@ from typing import Any, Callable, Iterable
 
 import numpy as np
 
-from ..environment import Environment
+from ..schema import Environment
 from ..errors import InputError
 from ..problem import TimeJerkProblem
 from ..solvers import METHODS, solve

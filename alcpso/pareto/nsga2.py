@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from ..environment import Environment
+from ..schema import Environment
 from ..problem import TimeJerkProblem
 from ..solvers.result import FEASIBILITY_TOL
 from ..solvers.space import box, uniform_on_simplex

@@ -15,17 +15,17 @@ from dataclasses import replace
 import numpy as np
 
 from .. import accuracy as _accuracy
-from .. import environment as _environment
+from ..schema import Environment, Waypoints
 from .figures import _pyplot
 
 
-def with_plan_points(env: _environment.Environment, count: int) -> _environment.Environment:
+def with_plan_points(env: Environment, count: int) -> Environment:
     """The environment's task with ``count`` plan points from the inverse kinematics."""
     return env.with_changes(path=replace(env.path, plan_points=int(count)),
-                            waypoints=_environment.Waypoints("ik", None))
+                            waypoints=Waypoints("ik", None))
 
 
-def sweep(env: _environment.Environment, counts, *, k_t: float = 1.0, method: str = "sqp",
+def sweep(env: Environment, counts, *, k_t: float = 1.0, method: str = "sqp",
           seed: int | None = None, rate_hz: float = _accuracy.DEFAULT_RATE_HZ, progress=None):
     """Solve the task at every plan-point count and measure the tip's deviation from the path.
 

@@ -14,7 +14,7 @@ from typing import Callable, Mapping
 import numpy as np
 
 from .. import controllers
-from ..environment import Environment
+from ..schema import Environment
 from ..samples import KINDS, check_samples, check_trajectory, read_csv
 
 # label -> (library, how it is called); the order is the table's
@@ -35,7 +35,7 @@ def peer_trajectories(plan_points_deg, limits, grid: int = 1000,
     Parameters
     ----------
     plan_points_deg : array (joints, points)
-    limits : alcpso.environment.Limits
+    limits : alcpso.schema.Limits
     grid : int
         toppra's grid segments.
     log : callable

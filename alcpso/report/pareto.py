@@ -14,7 +14,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from ..environment import Environment
+from ..schema import Environment
 from ..errors import InputError
 from ..pareto import (DEFAULT_POINTS, PARETO_EXTRA, anchors, best_known_front, front, nondominated, nsga2,
                       quality, require_pymoo, resolve)

@@ -14,7 +14,7 @@ from typing import Iterable, Mapping
 import numpy as np
 
 from .. import paper as _paper
-from ..environment import Environment
+from ..schema import Environment
 from ..solvers.result import gap_percent
 from ..study import run
 from .runs import best_runs, gather_runs

@@ -10,7 +10,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .. import environment as _environment
+from ..schema import Environment
 from ..solvers.result import FEASIBILITY_TOL, gap_percent
 
 
@@ -181,7 +181,7 @@ def markdown(df, digits: int = 4) -> str:
     return "\n".join(lines)
 
 
-def summary_markdown(sections: Mapping[str, Any], env: _environment.Environment,
+def summary_markdown(sections: Mapping[str, Any], env: Environment,
                      overrides: Mapping[str, Mapping[str, Any]] | None = None, with_paper: bool = True) -> str:
     """reports/summary.md: the summary tables in Markdown, with the date, environment and version;
     ``with_paper`` False (not the paper's task) titles it by the task and leaves the paper's notes out."""
@@ -192,7 +192,7 @@ def summary_markdown(sections: Mapping[str, Any], env: _environment.Environment,
     try:
         version = metadata.version("alcpso")
     except metadata.PackageNotFoundError:  # a checkout that is not installed
-        from .. import __version__ as version
+        version = "(not installed)"
     now = datetime.datetime.now().astimezone().strftime("%Y-%m-%d %H:%M %Z")
     a, p, s = env.alcpso, env.penalty, env.sqp
     budget = ("the environment's own (full)" if not overrides else "overrides " + ", ".join(
@@ -224,7 +224,7 @@ def summary_markdown(sections: Mapping[str, Any], env: _environment.Environment,
     return "\n".join(lines) + "\n"
 
 
-def _environment_name(env: _environment.Environment) -> str:
+def _environment_name(env: Environment) -> str:
     """The task's file stem (``my_arm``); the label of one built in memory."""
     return Path(env.file if env.file is not None else env.label).stem
 

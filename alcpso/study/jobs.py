@@ -14,7 +14,8 @@ import time
 from dataclasses import dataclass
 from typing import Any, Mapping, Sequence
 
-from ..environment import Environment, check_k_t
+from ..environment import check_k_t
+from ..schema import Environment
 from ..errors import InputError
 
 # A record's keys, in the order of the columns of robustness' frame.

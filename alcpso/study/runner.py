@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
-from ..environment import Environment
+from ..schema import Environment
 from . import table as _table
 from .executors import check_scheduler, executor
 from .jobs import RECORD, Job, execute, grid, names as _names

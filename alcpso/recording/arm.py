@@ -5,7 +5,7 @@ desired path, the tip at the plan points and at every knot. The same entities se
 dimensions; only the archetypes (``Points2D`` or ``Points3D``, ...) and the sizes differ. A planar
 arm's sizes are millimetres, a spatial arm's a fraction of its extent. In 2D, a static mirror on
 ``/arm`` flips y for display only (rerun draws y downwards, rerun-io/rerun#1387). A URDF arm also
-gets its links' visual geometry (``alcpso.recording_visuals``), so that it looks like the robot.
+gets its links' visual geometry (``alcpso.recording.visuals``), so that it looks like the robot.
 """
 
 from __future__ import annotations
@@ -14,11 +14,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .recording_visuals import log_visuals
+from .visuals import log_visuals
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .environment import Environment
-    from .problem import TimeJerkProblem
+    from ..schema import Environment
+    from ..problem import TimeJerkProblem
 
 # What the two dimensions differ in: the archetypes, and each entity's radius, in mm for a planar
 # arm and as a multiple of 1 % of a spatial arm's extent.
@@ -49,7 +49,7 @@ def scene(problem: "TimeJerkProblem", env: "Environment | None") -> dict[str, An
     """The arm, its desired path and the tip at the plan points, when the environment has a robot."""
     if env is None or env.robot is None:
         return {}
-    from . import paths, robot
+    from .. import paths, robot
 
     arm = robot.from_environment(env.robot)
     out: dict[str, Any] = {"arm": arm,
@@ -68,7 +68,7 @@ def log_arm(rr, rec, trajectory, arm, t, index, path_xy, plan_points_xy) -> None
 
     In the arm's own frame, mm: ``/arm/links``, ``/arm/joints``, ``/arm/tip`` and ``/arm/trace`` over
     time; ``/arm/path``, ``/arm/plan_points`` and ``/arm/knots`` static; a URDF arm's visual geometry
-    under ``/arm/visuals`` (``alcpso.recording_visuals``).
+    under ``/arm/visuals`` (``alcpso.recording.visuals``).
     """
     dim = arm.dimension
     Points, Strips = (rr.Points2D, rr.LineStrips2D) if dim == 2 else (rr.Points3D, rr.LineStrips3D)

@@ -10,10 +10,10 @@ from dataclasses import replace
 from pathlib import Path as FilePath
 from typing import Any
 
-from .errors import InputError
-from .reading import variant, vector
-from .robot import urdf_chain
-from .schema import IKSettings, Robot
+from ..errors import InputError
+from ..robot import urdf_chain
+from ..schema import IKSettings, Robot
+from .values import variant, vector
 
 ORIENTATION_WEIGHT = 1e6        # default task weight of an orientation row, mm²/rad²
 

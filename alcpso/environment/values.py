@@ -1,6 +1,6 @@
 """The value checks of an environment file: every message names the file, the section and the key.
 
-Shared by the section readers (``alcpso.environment``) and the robot fitting (``alcpso.fitting``);
+Shared by the section readers (``alcpso.environment``) and the robot fitting (``alcpso.environment.robot_section``);
 ``field_value`` applies the rule a schema field declares in its metadata (see ``alcpso.schema``).
 """
 
@@ -10,8 +10,8 @@ import math
 from dataclasses import Field, fields
 from typing import Any
 
-from .errors import InputError
-from .schema import MAX_COUNT, MAX_MAGNITUDE
+from ..errors import InputError
+from ..schema import MAX_COUNT, MAX_MAGNITUDE
 
 
 def check_keys(where: str, section: str, table: dict[str, Any], cls: type) -> None:

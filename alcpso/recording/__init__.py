@@ -1,7 +1,7 @@
 """Rerun recordings (``.rrd``) of a solved trajectory and of the arm moving along its path.
 
 A recording is for watching a trajectory rather than reading it: the joint series with their limits
-on one side, the arm on the other (``alcpso.recording_arm``: in 2D for a planar arm, in 3D for a
+on one side, the arm on the other (``alcpso.recording.arm``: in 2D for a planar arm, in 3D for a
 spatial one: the same entities with the 3D archetypes, no mirror transform, a 3D view), on one
 timeline ``time`` (seconds of the trajectory).
 rerun is imported inside the functions only, so ``import alcpso`` stays light.
@@ -50,14 +50,14 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .recording_arm import bounds, log_arm, points, scene, virtual_knots
+from .arm import bounds, log_arm, points, scene, virtual_knots
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .environment import Environment, Limits
-    from .problem import TimeJerkProblem
-    from .robot import PlanarArm
-    from .solvers.result import Result
-    from .trajectory import Trajectory
+    from ..schema import Environment, Limits
+    from ..problem import TimeJerkProblem
+    from ..robot import PlanarArm
+    from ..solvers.result import Result
+    from ..trajectory import Trajectory
 
 APPLICATION_ID = "alcpso"
 TIMELINE = "time"
@@ -130,8 +130,8 @@ def record(path: str | os.PathLike, trajectory: "Trajectory", *, rate_hz: float,
         recording_id = str(_content_id(trajectory, t_ns, metadata, limits, arm, path_xy, plan_points_xy))
     name = name or _default_name(metadata)
 
-    from .errors import InputError
-    from .files import atomic_path
+    from ..errors import InputError
+    from ..files import atomic_path
     from .rerun_private import save_with_blueprint
 
     rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id, send_properties=False)

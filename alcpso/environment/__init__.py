@@ -16,16 +16,14 @@ from dataclasses import fields
 from pathlib import Path as FilePath
 from typing import Any
 
-from . import paths, resources
-from .errors import InputError
-from .fitting import fit_ik
-from .fitting import robot as read_robot
-from .reading import check_keys, field_value, integer, need, number, variant, vector
-from .schema import (MAX_MAGNITUDE, MIN_H, MIN_TOTAL_TIME, ALCPSOSettings, Environment, IKSettings, Limits,
+from .. import paths, resources
+from ..errors import InputError
+from .robot_section import fit_ik
+from .robot_section import robot as read_robot
+from .values import check_keys, field_value, integer, need, number, variant, vector
+from ..schema import (MAX_MAGNITUDE, MIN_H, MIN_TOTAL_TIME, ALCPSOSettings, Environment, IKSettings, Limits,
                      Objective, Path, PenaltySettings, RecommendedSettings, Robot, Seeds, Segments,
                      SQPSettings, Waypoints, describe)
-# The schema's other names, re-exported: modules being restructured elsewhere still import them from here.
-from .schema import EDGES, GRADIENTS, INITS, MAX_COUNT  # noqa: F401
 
 
 def default_path() -> FilePath:
