@@ -22,9 +22,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .schema import Limits
 from .errors import InputError
 from .samples import limit_arrays
+from .schema import Limits
 from .trajectory import ORDERS, Trajectory, sample_times
 
 EXTRA = "controller"
@@ -101,7 +101,7 @@ class Timed:
 # ruckig
 
 
-def ruckig_trajectory(plan_points_deg, limits: Limits, synchronization: str = "time") -> "Timed":
+def ruckig_trajectory(plan_points_deg, limits: Limits, synchronization: str = "time") -> Timed:
     """Rest-to-rest jerk-limited minimum-time motions from each plan point to the next (ruckig).
 
     Each motion is ruckig's: every joint's own time-optimal profile (at most seven phases of constant
@@ -222,7 +222,7 @@ class RetimedPath:
     sdd: np.ndarray            # (m - 1,) constant path acceleration per segment
 
     @classmethod
-    def from_grid(cls, spline, gridpoints, sd) -> "RetimedPath":
+    def from_grid(cls, spline, gridpoints, sd) -> RetimedPath:
         s, sd = np.asarray(gridpoints, float), np.maximum(np.asarray(sd, float), 0.0)
         ds = np.diff(s)
         dt = 2.0 * ds / (sd[:-1] + sd[1:])           # toppra's formulas, vectorised

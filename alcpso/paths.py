@@ -184,7 +184,7 @@ class CirclePath(schema.Path, _Arc):
             raise ValueError(f"plan_points must be >= 2, got {self.plan_points}")
 
     @classmethod
-    def from_environment(cls, path: schema.Path) -> "CirclePath":
+    def from_environment(cls, path: schema.Path) -> CirclePath:
         """The arc of a validated [path] section (which has a start_angle_deg)."""
         return cls(**{f.name: getattr(path, f.name) for f in fields(schema.Path)})
 

@@ -35,9 +35,9 @@ from typing import Any
 
 import numpy as np
 
-from .schema import Environment
 from .errors import InputError
 from .problem import TimeJerkProblem
+from .schema import Environment
 from .solvers import FEASIBILITY_TOL, METHODS
 
 PENALTY = 1e4
@@ -182,7 +182,8 @@ def differential_evolution(problem: TimeJerkProblem, lo_fraction: float, seed: i
     >>> nfev <= 400 + 40
     True
     """
-    from scipy.optimize import NonlinearConstraint, differential_evolution as de
+    from scipy.optimize import NonlinearConstraint
+    from scipy.optimize import differential_evolution as de
 
     lo, hi = _box(problem, lo_fraction)
     count = Counted(problem)

@@ -18,7 +18,6 @@ from .errors import InputError
 from .schema import MAX_MAGNITUDE, MIN_H, Environment, Limits
 from .trajectory import Trajectory
 
-
 # Spline values (knots x joints x rows) per block of ``evaluate``: arrays of at most 125 KiB, below
 # glibc's default 128 KiB mmap threshold (592 rows for the paper's 3 joints and 9 knots).
 BLOCK_ELEMENTS = 16000
@@ -81,9 +80,9 @@ class TimeJerkProblem:
 
     @classmethod
     def from_environment(cls, env: Environment, k_t: float | None = None,
-                         alpha: float | None = None) -> "TimeJerkProblem":
+                         alpha: float | None = None) -> TimeJerkProblem:
         """The problem of an environment; K_T defaults to the first weighting of [objective] k_t."""
-        from .ik import plan_points          # here, so that `import alcpso` does not load scipy
+        from .ik import plan_points  # here, so that `import alcpso` does not load scipy
 
         return cls(plan_points(env), env.limits, env.objective.alpha if alpha is None else alpha,
                    env.objective.k_t[0] if k_t is None else k_t)

@@ -23,9 +23,9 @@ import signal
 import stat
 import tempfile
 import time
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Iterator, Mapping
 
 from . import resources
 from .errors import InputError, NotebookFailed

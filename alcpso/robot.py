@@ -36,7 +36,7 @@ class PlanarArm:
         object.__setattr__(self, "link_lengths_mm", lengths)
 
     @classmethod
-    def from_environment(cls, robot: schema.Robot) -> "PlanarArm":
+    def from_environment(cls, robot: schema.Robot) -> PlanarArm:
         return cls(tuple(robot.link_lengths_mm))
 
     @property
@@ -120,7 +120,7 @@ class DHArm:
         object.__setattr__(self, "rows", rows)
 
     @classmethod
-    def from_environment(cls, robot: schema.Robot) -> "DHArm":
+    def from_environment(cls, robot: schema.Robot) -> DHArm:
         return cls(tuple(robot.dh))
 
     @property
@@ -277,7 +277,7 @@ class URDFArm:
         self.joint_names = tuple(names)
 
     @classmethod
-    def from_environment(cls, robot: schema.Robot) -> "URDFArm":
+    def from_environment(cls, robot: schema.Robot) -> URDFArm:
         return cls(robot.urdf, robot.base_link, robot.tip_link)
 
     @property

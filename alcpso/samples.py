@@ -22,7 +22,7 @@ KINDS = ("velocity", "acceleration", "jerk")
 UNITS = {"velocity": "deg/s", "acceleration": "deg/s^2", "jerk": "deg/s^3"}
 
 
-def limit_arrays(limits: "Limits") -> dict[str, np.ndarray]:
+def limit_arrays(limits: Limits) -> dict[str, np.ndarray]:
     """kind (``KINDS``) -> (joints,) limit, so a check can loop over the kinds."""
     return {"velocity": np.asarray(limits.velocity_deg_s, float),
             "acceleration": np.asarray(limits.acceleration_deg_s2, float),

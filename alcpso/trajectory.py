@@ -40,7 +40,7 @@ class Trajectory:
     _coefficients: np.ndarray   # (4, n, N) power basis per interval, highest power first
 
     @classmethod
-    def from_knots(cls, knots: Knots, index: int = 0) -> "Trajectory":
+    def from_knots(cls, knots: Knots, index: int = 0) -> Trajectory:
         """Row ``index`` of a solved batch."""
         return cls(knots.t[index].copy(), knots.q[index].copy(), knots.M[index].copy(),
                    knots.coefficients()[index].copy())

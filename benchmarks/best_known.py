@@ -21,14 +21,13 @@ import time
 from dataclasses import replace
 
 import numpy as np
+from common import log
 from threadpoolctl import threadpool_limits
 
 from alcpso import files, problems, resources
 from alcpso.problem import TimeJerkProblem
 from alcpso.solvers.space import FeasibleSampler, uniform_on_simplex
 from alcpso.solvers.sqp import run_starts
-
-from common import log
 
 K_T = (1.0, 0.5, 0.0)
 # A best-known point must satisfy the constraints to rounding, not only to the feasibility tolerance

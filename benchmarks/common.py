@@ -12,7 +12,7 @@ import platform
 import statistics
 import sys
 import time
-from typing import Callable, Sequence
+from collections.abc import Callable, Sequence
 
 _T0 = time.perf_counter()
 
@@ -104,11 +104,11 @@ def set_blas_threads(n: int) -> None:
 
 def machine() -> dict[str, str]:
     """The facts a reader needs to compare our timings with theirs."""
+    from importlib import metadata
+
     import numpy as np
     import scipy
     import scipy.linalg  # noqa: F401  (loads scipy's OpenBLAS so that its thread count can be read)
-
-    from importlib import metadata
 
     try:                                             # not imported: pyswarms' import configures logging
         pyswarms_version = metadata.version("pyswarms")

@@ -21,20 +21,20 @@ import sys
 import time
 
 import numpy as np
+from common import load_average, log, machine, table
 
 from alcpso import TimeJerkProblem, environment, pareto, resources, study
 from alcpso.files import write_text
 from alcpso.report.pareto import compare
-
-from common import load_average, log, machine, table
 
 TARGET_WALL_S = 10.0
 
 
 def _warm(_):
     """Import what a point needs, in a worker (the pool's start-up, timed apart)."""
-    import alcpso.solvers.sqp  # noqa: F401
     import scipy.optimize  # noqa: F401
+
+    import alcpso.solvers.sqp  # noqa: F401
 
     return True
 
@@ -118,7 +118,7 @@ def main(argv=None) -> int:
     m = machine()
     text = "\n".join([
         "# Pareto fronts: timing and quality (benchmarks/pareto.py)", "",
-        f"- date: {_dt.datetime.now(_dt.timezone.utc):%Y-%m-%d %H:%M} UTC",
+        f"- date: {_dt.datetime.now(_dt.UTC):%Y-%m-%d %H:%M} UTC",
         f"- command: `{' '.join(['.venv/bin/python', 'benchmarks/pareto.py', *(argv if argv is not None else sys.argv[1:])])}`",
         f"- machine: {m['cpu']}; load average before / after: {load_before} / {load_average()}",
         f"- {a.jobs} worker processes (pool start-up {pool_s:.1f} s, not in the front's wall time)", "",

@@ -37,13 +37,12 @@ import dataclasses
 import time
 
 import numpy as np
+from common import log
 
 from alcpso import peers
-from alcpso.schema import Environment
 from alcpso.problem import TimeJerkProblem
+from alcpso.schema import Environment
 from alcpso.solvers import FEASIBILITY_TOL, solve
-
-from common import log
 
 PENALTY, PSO_OPTIONS, PARTICLES = peers.PENALTY, peers.PSO_OPTIONS, peers.PARTICLES
 

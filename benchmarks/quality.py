@@ -21,11 +21,10 @@ import time
 import tomllib
 
 import numpy as np
+from common import log
 
 from alcpso import environment, report, schema, study
 from alcpso.errors import InputError
-
-from common import log
 
 
 def other_raw() -> dict:

@@ -23,16 +23,15 @@ import sys
 import time
 from pathlib import Path
 
+import peers
+import table2
+import throughput
+from common import fmt_g, fmt_s, load_average, log, machine, set_blas_threads, table
 
 from alcpso.environment import load
 from alcpso.files import write_text
 from alcpso.problem import TimeJerkProblem
 from alcpso.solvers.result import gap_percent
-
-import peers
-import table2
-import throughput
-from common import fmt_g, fmt_s, load_average, log, machine, set_blas_threads, table
 
 ROOT = Path(__file__).resolve().parent.parent
 GOAL_RATE = 1_000_000          # particle-evaluations per second at P = 400
@@ -403,7 +402,7 @@ def main(argv: list[str] | None = None) -> int:
                ["`problem.evaluate` at P = 400", f"≥ {GOAL_RATE:,} /s", f"{rate:,.0f} /s", f"{rate_cpu:,.0f} /s",
                 "yes" if rate >= GOAL_RATE else f"no ({rate / GOAL_RATE * 100:.0f}% of the goal)"]]),
         "",
-        f"The goals are judged on wall time, as asked. "
+        "The goals are judged on wall time, as asked. "
         + (f"Table 2's wall time was {total / total_cpu:.2f}× its CPU time: other processes took the CPU "
            f"for part of the run (load average {load_start} at the start), so the CPU-time column is the "
            "closer guess of an idle machine's wall time (still an upper bound)."

@@ -21,18 +21,17 @@ import statistics
 import sys
 import time
 from dataclasses import replace
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 
+import fd_baseline
 import numpy as np
+from common import log
 
 from alcpso import files, problems
 from alcpso.problem import TimeJerkProblem
 from alcpso.solvers import solve
 from alcpso.solvers.recommended import polish_count
 from alcpso.solvers.result import FEASIBILITY_TOL, gap_percent
-
-import fd_baseline
-from common import log
 
 K_T = (1.0, 0.5, 0.0)
 WALL_TARGET = {"paper": 0.5, "circle_49": 2.0}
@@ -191,7 +190,7 @@ def main(argv=None) -> int:
     ap.add_argument("--skip-recommended", action="store_true")
     args = ap.parse_args(argv)
     names = [p.stem for p in problems.suite()] if args.only is None else args.only.split(",")
-    started = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    started = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
     t0 = time.perf_counter()
     rec = [] if args.skip_recommended else recommended_rows(names, args.seeds)
     al = alcpso_rows(names, args.alcpso_seeds) if args.alcpso_seeds > 0 else []

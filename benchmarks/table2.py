@@ -11,11 +11,11 @@ import dataclasses
 import statistics
 import time
 
+from common import log
+
 from alcpso.problem import TimeJerkProblem
 from alcpso.schema import Environment
 from alcpso.solvers import solve
-
-from common import log
 
 # Lu et al. 2017, Table 2 (ALCPSO, alpha = 100): K_T -> (min f(h), sum h_i, jerk integral, Time (sec)).
 # The times are MATLAB's, on a machine the paper does not describe.

@@ -21,13 +21,12 @@ import pstats
 import statistics
 
 import numpy as np
+from common import best_of, log
 from scipy.interpolate import CubicSpline
 
 from alcpso import spline
 from alcpso.problem import TimeJerkProblem
 from alcpso.solvers.space import uniform_on_simplex
-
-from common import best_of, log
 
 
 def loop_cubicspline(problem: TimeJerkProblem, H: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

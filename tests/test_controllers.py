@@ -23,10 +23,10 @@ import numpy as np
 import pytest
 
 from alcpso import controllers
-from alcpso.schema import Limits
 from alcpso.errors import InputError
 from alcpso.ik import plan_points
 from alcpso.samples import KINDS, check_samples, check_trajectory
+from alcpso.schema import Limits
 from alcpso.solvers import FEASIBILITY_TOL
 
 ruckig = pytest.importorskip("ruckig")

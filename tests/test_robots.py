@@ -345,8 +345,9 @@ def test_spatial_recording_is_3d(tmp_path):
     env = environment.load(problem_file("puma560_circle"))
     env = env.with_changes(alcpso=replace(env.alcpso, **SMALL))
     problem = TimeJerkProblem.from_environment(env)
-    from alcpso import recording
     from rerun.chunk import RrdReader
+
+    from alcpso import recording
 
     f = recording.record_solution(tmp_path / "p.rrd", problem, problem.uniform_start(), env, rate_hz=20.0)
     cols = {}

@@ -6,8 +6,7 @@ import math
 import sys
 
 from ..errors import InputError
-from .common import (EXIT_INFEASIBLE, EXIT_OK, add_env, add_objective, environment, heartbeat, problem,
-                     to_json)
+from .common import EXIT_INFEASIBLE, EXIT_OK, add_env, add_objective, environment, heartbeat, problem, to_json
 
 # What a sampled output may hold: beyond this many values the samples, their text and rerun's copy
 # would not fit in memory on an ordinary machine; the message says how to stay below it.

@@ -18,12 +18,28 @@ from typing import Any
 
 from .. import paths, resources
 from ..errors import InputError
+from ..schema import (
+    MAX_MAGNITUDE,
+    MIN_H,
+    MIN_TOTAL_TIME,
+    ALCPSOSettings,
+    Environment,
+    IKSettings,
+    Limits,
+    Objective,
+    Path,
+    PenaltySettings,
+    RecommendedSettings,
+    Robot,
+    Seeds,
+    Segments,
+    SQPSettings,
+    Waypoints,
+    describe,
+)
 from .robot_section import fit_ik
 from .robot_section import robot as read_robot
 from .values import check_keys, field_value, integer, need, number, variant, vector
-from ..schema import (MAX_MAGNITUDE, MIN_H, MIN_TOTAL_TIME, ALCPSOSettings, Environment, IKSettings, Limits,
-                     Objective, Path, PenaltySettings, RecommendedSettings, Robot, Seeds, Segments,
-                     SQPSettings, Waypoints, describe)
 
 
 def default_path() -> FilePath:

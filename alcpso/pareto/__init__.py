@@ -15,13 +15,44 @@ Examples
 (41, ('weighted', 'epsilon'))
 """
 
-from .front import (ANCHOR_STARTS, DEFAULT_POINTS, METHODS, POINT_MAXITER, RECORD, SCHEMES, anchors,
-                    check_method, front, limited, point, resolve)
-from .grid import (REFINE_FROM, check_points, epsilon_rounds, epsilon_starts, feasible_scale, refine_taus,
-                   scaled_range, tau_grid, weighted_starts)
-from .indicators import (DUPLICATE_RTOL, PARETO_EXTRA, REFERENCE, best_known_front, best_subset_hypervolume,
-                         indicator_space, nondominated, nondominated_mask, quality, require_pymoo,
-                         space_bounds)
+from .front import (
+                    ANCHOR_STARTS,
+                    DEFAULT_POINTS,
+                    METHODS,
+                    POINT_MAXITER,
+                    RECORD,
+                    SCHEMES,
+                    anchors,
+                    check_method,
+                    front,
+                    limited,
+                    point,
+                    resolve,
+)
+from .grid import (
+                    REFINE_FROM,
+                    check_points,
+                    epsilon_rounds,
+                    epsilon_starts,
+                    feasible_scale,
+                    refine_taus,
+                    scaled_range,
+                    tau_grid,
+                    weighted_starts,
+)
+from .indicators import (
+                    DUPLICATE_RTOL,
+                    PARETO_EXTRA,
+                    REFERENCE,
+                    best_known_front,
+                    best_subset_hypervolume,
+                    indicator_space,
+                    nondominated,
+                    nondominated_mask,
+                    quality,
+                    require_pymoo,
+                    space_bounds,
+)
 from .io import COLUMNS, read_front, write_front
 from .nsga2 import nsga2
 

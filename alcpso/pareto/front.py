@@ -19,20 +19,20 @@ from __future__ import annotations
 import builtins
 import sys
 import time
+from collections.abc import Callable, Iterable
 from dataclasses import replace
-from typing import Any, Callable, Iterable
+from typing import Any
 
 import numpy as np
 
-from ..schema import Environment
 from ..errors import InputError
 from ..problem import TimeJerkProblem
+from ..schema import Environment
 from ..solvers import METHODS, solve
 from ..solvers.result import Result, rank
 from ..solvers.space import simplex_sampler
 from ..study import processes
-from .grid import (check_points, epsilon_rounds, epsilon_starts, feasible_scale, refine_taus, tau_grid,
-                   weighted_starts)
+from .grid import check_points, epsilon_rounds, epsilon_starts, feasible_scale, refine_taus, tau_grid, weighted_starts
 from .io import COLUMNS
 
 SCHEMES = ("weighted", "epsilon")
@@ -117,7 +117,7 @@ def point(problem: TimeJerkProblem, scheme: str, starts, method: str, env: Envir
     >>> round(point(p, "epsilon", p.uniform_start(), "sqp", env, None)["jerk_integral"], 5)
     0.06688
     """
-    from ..solvers.sqp import sqp        # scipy: not at import, as the CLI's parser reads DEFAULT_POINTS
+    from ..solvers.sqp import sqp  # scipy: not at import, as the CLI's parser reads DEFAULT_POINTS
 
     t0 = time.perf_counter()
     if method == "sqp":

@@ -8,7 +8,8 @@ the minimum time would be all of the hypervolume.
 from __future__ import annotations
 
 import math
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 

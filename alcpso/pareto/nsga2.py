@@ -11,8 +11,8 @@ from typing import Any
 
 import numpy as np
 
-from ..schema import Environment
 from ..problem import TimeJerkProblem
+from ..schema import Environment
 from ..solvers.result import FEASIBILITY_TOL
 from ..solvers.space import box, uniform_on_simplex
 from .indicators import nondominated_mask, require_pymoo

@@ -53,9 +53,9 @@ import numpy as np
 from .arm import bounds, log_arm, points, scene, virtual_knots
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..schema import Environment, Limits
     from ..problem import TimeJerkProblem
     from ..robot import PlanarArm
+    from ..schema import Environment, Limits
     from ..solvers.result import Result
     from ..trajectory import Trajectory
 
@@ -69,8 +69,8 @@ _PALETTE = ((31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 
             (140, 86, 75), (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207))
 
 
-def record(path: str | os.PathLike, trajectory: "Trajectory", *, rate_hz: float,
-           limits: "Limits | None" = None, arm: "PlanarArm | None" = None,
+def record(path: str | os.PathLike, trajectory: Trajectory, *, rate_hz: float,
+           limits: Limits | None = None, arm: PlanarArm | None = None,
            path_xy: np.ndarray | None = None, plan_points_xy: np.ndarray | None = None,
            metadata: Mapping[str, Any] | None = None, name: str | None = None,
            recording_id: str | None = None) -> Path:
@@ -167,7 +167,7 @@ def record(path: str | os.PathLike, trajectory: "Trajectory", *, rate_hz: float,
     return path
 
 
-def record_solution(path: str | os.PathLike, problem: "TimeJerkProblem", h, env: "Environment | None" = None,
+def record_solution(path: str | os.PathLike, problem: TimeJerkProblem, h, env: Environment | None = None,
                     *, rate_hz: float, metadata: Mapping[str, Any] | None = None,
                     name: str | None = None) -> Path:
     """Record the trajectory of interval vector ``h``, with the arm and its path when ``env`` has them.
@@ -187,8 +187,8 @@ def record_solution(path: str | os.PathLike, problem: "TimeJerkProblem", h, env:
                   **scene(problem, env))
 
 
-def record_result(path: str | os.PathLike, problem: "TimeJerkProblem", result: "Result",
-                  env: "Environment | None" = None, *, rate_hz: float, name: str | None = None) -> Path:
+def record_result(path: str | os.PathLike, problem: TimeJerkProblem, result: Result,
+                  env: Environment | None = None, *, rate_hz: float, name: str | None = None) -> Path:
     """Record a solver's result (``alcpso solve --rrd``); the wall time is left out so that the
     same run gives the same recording."""
     meta = {"method": result.method, "K_T": result.k_t, "alpha": result.alpha, "seed": result.seed,
@@ -270,7 +270,7 @@ def show(path: str | os.PathLike, *, name: str | None = None, width: int | str =
 # ---------------------------------------------------------------------------------------------
 
 
-def _sample_times_ns(trajectory: "Trajectory", rate_hz: float) -> np.ndarray:
+def _sample_times_ns(trajectory: Trajectory, rate_hz: float) -> np.ndarray:
     """The trajectory's sample times as whole nanoseconds (what a duration timeline stores)."""
     t, _ = trajectory.sample(rate_hz)
     t_ns = np.round(t * 1e9).astype(np.int64)
@@ -313,7 +313,7 @@ def _color(j: int, alpha: int = 255) -> tuple[int, int, int, int]:
     return (*_PALETTE[j % len(_PALETTE)], alpha)
 
 
-def _log_limits(rr, rec, trajectory, joints: int, limits: "Limits") -> None:
+def _log_limits(rr, rec, trajectory, joints: int, limits: Limits) -> None:
     """± limit per joint as a two-sample series over the whole duration: a horizontal line."""
     ends = np.array([0, round(trajectory.duration * 1e9)], dtype=np.int64).astype("timedelta64[ns]")
     index = [rr.TimeColumn(TIMELINE, duration=ends)]

@@ -8,14 +8,44 @@ below are the notebooks' one way to reach them. pandas and matplotlib are import
 functions, so ``import alcpso`` stays light.
 """
 
-from .figures import (ORDER_LABELS, PAPER_FIGURES, arm_figure, convergence_figure, gap_figure,
-                      robustness_figure, save_figure, trajectory_figure)
+from .figures import (
+                      ORDER_LABELS,
+                      PAPER_FIGURES,
+                      arm_figure,
+                      convergence_figure,
+                      gap_figure,
+                      robustness_figure,
+                      save_figure,
+                      trajectory_figure,
+)
 from .robustness import best_objectives, paper_objectives, summarise
-from .runs import (SUMMARY_SOURCES, best_runs, gather_runs, load_run, run_column, run_path, save_run,
-                   summaries, summary_view)
-from .tables import (comparison, gap_percent, h_column, kt_label, kt_value, markdown, quantity_index,
-                     read_table, result_column, results_table, side_by_side, summary_markdown, table1,
-                     write_table)
+from .runs import (
+                      SUMMARY_SOURCES,
+                      best_runs,
+                      gather_runs,
+                      load_run,
+                      run_column,
+                      run_path,
+                      save_run,
+                      summaries,
+                      summary_view,
+)
+from .tables import (
+                      comparison,
+                      gap_percent,
+                      h_column,
+                      kt_label,
+                      kt_value,
+                      markdown,
+                      quantity_index,
+                      read_table,
+                      result_column,
+                      results_table,
+                      side_by_side,
+                      summary_markdown,
+                      table1,
+                      write_table,
+)
 
 __all__ = ["ORDER_LABELS", "PAPER_FIGURES", "SUMMARY_SOURCES", "arm_figure", "best_objectives", "best_runs",
            "comparison", "convergence_figure", "gap_figure", "gap_percent", "gather_runs", "h_column",

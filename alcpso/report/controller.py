@@ -9,13 +9,13 @@ every joint and, when the task has a robot and a path, how far the tip strays fr
 
 from __future__ import annotations
 
-from typing import Callable, Mapping
+from collections.abc import Callable, Mapping
 
 import numpy as np
 
 from .. import controllers
-from ..schema import Environment
 from ..samples import KINDS, check_samples, check_trajectory, read_csv
+from ..schema import Environment
 
 # label -> (library, how it is called); the order is the table's
 PEERS: dict[str, tuple[str, Callable]] = {

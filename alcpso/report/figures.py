@@ -5,13 +5,13 @@ the same wherever it is made; ``save_figure`` writes it whole."""
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
 from .tables import gap_percent
-
 
 # The paper's figures of optimised trajectories, by K_T (Figures 3, 4 and 5).
 PAPER_FIGURES = {1.0: 3, 0.5: 4, 0.0: 5}

@@ -10,14 +10,25 @@ from __future__ import annotations
 import builtins
 import sys
 import time
-from typing import Any, Callable, Mapping
+from collections.abc import Callable, Mapping
+from typing import Any
 
 import numpy as np
 
-from ..schema import Environment
 from ..errors import InputError
-from ..pareto import (DEFAULT_POINTS, PARETO_EXTRA, anchors, best_known_front, front, nondominated, nsga2,
-                      quality, require_pymoo, resolve)
+from ..pareto import (
+    DEFAULT_POINTS,
+    PARETO_EXTRA,
+    anchors,
+    best_known_front,
+    front,
+    nondominated,
+    nsga2,
+    quality,
+    require_pymoo,
+    resolve,
+)
+from ..schema import Environment
 
 
 def paper_points():

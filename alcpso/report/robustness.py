@@ -8,8 +8,8 @@ reads them. pandas is imported inside the functions.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Mapping
 from pathlib import Path
-from typing import Iterable, Mapping
 
 import numpy as np
 

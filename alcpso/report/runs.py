@@ -5,8 +5,9 @@ their fields, so a notebook that writes runs and one that reads them cannot drif
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 

@@ -13,8 +13,9 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -71,7 +72,7 @@ def tasks(names: Sequence[str] | None = None, overrides: Mapping[str, Mapping[st
     return {n: load_environment(files[n], overrides or {}) for n in chosen}
 
 
-def best_known_frame(runs, reference: str | Path | None = None) -> "Any":
+def best_known_frame(runs, reference: str | Path | None = None) -> Any:
     """Best-known f per (problem, k_t), the frame that ``hits`` measures against: the lowest of the
     reference's (``alcpso.problems.best_known_objectives()``, from ``data/problems/best_known.csv``,
     when it has the pair) and the feasible runs here, with where it came from.

@@ -5,8 +5,9 @@ their Markdown. pandas is imported inside the functions, so ``import alcpso`` st
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -78,7 +79,7 @@ def read_table(path: str | Path):
     return pd.read_csv(path, index_col=0)
 
 
-def table1(ours, paper=None) -> "Any":
+def table1(ours, paper=None) -> Any:
     """Table 1: plan points per joint, ours from the inverse kinematics, the paper's, the difference.
 
     ``ours`` and ``paper`` are (joints, plan points) arrays in degrees (``paper`` None: ours alone, for

@@ -22,10 +22,19 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from typing import Any
 
-from .settings import (EDGES, GRADIENTS, IK_TASKS, INITS, ALCPSOSettings, IKSettings, PenaltySettings,
-                       RecommendedSettings, Seeds, SQPSettings)
-from .task import (MAX_COUNT, MAX_MAGNITUDE, MIN_H, MIN_TOTAL_TIME, Limits, Objective, Path, Robot, Segments,
-                   Waypoints)
+from .settings import (
+    EDGES,
+    GRADIENTS,
+    IK_TASKS,
+    INITS,
+    ALCPSOSettings,
+    IKSettings,
+    PenaltySettings,
+    RecommendedSettings,
+    Seeds,
+    SQPSettings,
+)
+from .task import MAX_COUNT, MAX_MAGNITUDE, MIN_H, MIN_TOTAL_TIME, Limits, Objective, Path, Robot, Segments, Waypoints
 
 __all__ = ["ALCPSOSettings", "EDGES", "Environment", "GRADIENTS", "IKSettings", "IK_TASKS", "INITS", "Limits",
            "MAX_COUNT", "MAX_MAGNITUDE", "MIN_H", "MIN_TOTAL_TIME", "Objective", "Path", "PenaltySettings",
@@ -94,6 +103,6 @@ class Environment:
         assert self.robot is not None
         return self.robot.joints
 
-    def with_changes(self, **sections: Any) -> "Environment":
+    def with_changes(self, **sections: Any) -> Environment:
         """A copy with whole sections replaced (for sweeps: ``env.with_changes(limits=...)``)."""
         return replace(self, **sections)

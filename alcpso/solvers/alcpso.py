@@ -22,13 +22,13 @@ box. ``alcpso`` applies it to a TimeJerkProblem and returns a Result.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
-from ..schema import ALCPSOSettings
 from ..problem import TimeJerkProblem
+from ..schema import ALCPSOSettings
 from .cpso import cpso
 from .result import History, Result
 from .space import FeasibleSampler, box, simplex_sampler

@@ -24,8 +24,8 @@ Choices where the paper is silent (measured in the report; see also environment.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 

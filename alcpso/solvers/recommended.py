@@ -28,12 +28,11 @@ import time
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from ..schema import RecommendedSettings, SQPSettings
 from ..problem import TimeJerkProblem
+from ..schema import RecommendedSettings, SQPSettings
 from .result import FEASIBILITY_TOL, Result, rank
 from .space import FeasibleSampler
 from .sqp import _history, run_starts
-
 
 # Max violation counted as "within rounding" when choosing among the runs.
 STRICT = 1e-7

@@ -98,7 +98,7 @@ class Result:
     @classmethod
     def at(cls, problem: TimeJerkProblem, h, *, method: str, nit: int, nfev: int, wall_s: float,
            seed: int | None, message: str, history: History | None = None,
-           tol: float = FEASIBILITY_TOL) -> "Result":
+           tol: float = FEASIBILITY_TOL) -> Result:
         """The result at h, re-evaluated by the problem so that every method reports alike."""
         h = np.asarray(h, dtype=float).copy()
         e = problem.evaluate(h[None, :])

@@ -5,12 +5,12 @@ Everything here follows from the problem itself (T_m, n, the limits), not from t
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
-from ..schema import MIN_H
 from ..problem import TimeJerkProblem
+from ..schema import MIN_H
 
 
 def box(problem: TimeJerkProblem, lo_fraction: float) -> tuple[np.ndarray, np.ndarray]:

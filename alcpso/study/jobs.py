@@ -11,12 +11,13 @@ import json
 import math
 import numbers
 import time
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 from ..environment import check_k_t
-from ..schema import Environment
 from ..errors import InputError
+from ..schema import Environment
 
 # A record's keys, in the order of the columns of robustness' frame.
 RECORD = ("method", "k_t", "seed", "objective", "total_time", "jerk_integral", "max_violation", "feasible",

@@ -6,13 +6,15 @@ from __future__ import annotations
 import math
 import sys
 import time
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Any, Callable, Iterable, Mapping, Sequence
+from typing import Any
 
 from ..schema import Environment
 from . import table as _table
 from .executors import check_scheduler, executor
-from .jobs import RECORD, Job, execute, grid, names as _names
+from .jobs import RECORD, Job, execute, grid
+from .jobs import names as _names
 
 # The table is rewritten at most this often (and after the last run): a write costs O(rows).
 WRITE_EVERY_S = 0.5
