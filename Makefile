@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: reproduce test wheel-check bench lab install clean
+.PHONY: reproduce test test-fast lint wheel-check bench lab install clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -20,8 +20,16 @@ install: $(STAMP)
 reproduce: $(STAMP)
 	$(BIN)/alcpso reproduce --out reports
 
-test: $(STAMP)
+# Everything, as CI runs it: the linter, then every test (notebooks included).
+test: lint
 	$(BIN)/python -m pytest
+
+# The edit-test loop: every test but the ones marked slow (notebooks, clusters, subprocess-heavy runs).
+test-fast: lint
+	$(BIN)/python -m pytest -m "not slow"
+
+lint: $(STAMP)
+	$(BIN)/ruff check .
 
 # The package as a user gets it from `pip install`: a wheel in a fresh virtualenv, run from a folder
 # outside the checkout, so that only what the wheel ships (notebooks, data, environment) is there.

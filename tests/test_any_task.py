@@ -18,6 +18,8 @@ import pytest
 
 from alcpso import load, paper, reproduce, resources
 
+pytestmark = pytest.mark.slow  # the notebooks on tasks other than the paper's
+
 README = Path(__file__).resolve().parents[1] / "README.md"
 SMALL = {"alcpso": {"k_max": 10, "nu_max": 3}, "penalty": {"k_max": 10, "nu_max": 3}, "sqp": {"starts": 2},
          "seeds": {"robustness": 2}}

@@ -25,6 +25,8 @@ from alcpso.ik import solve_ik
 from alcpso.paths import CirclePath
 from alcpso.robot import PlanarArm
 
+pytestmark = pytest.mark.slow  # every notebook through papermill
+
 REPO = Path(__file__).resolve().parents[1]
 NOTEBOOK_DIR = REPO / "notebooks"
 NAMES = reproduce.NOTEBOOKS

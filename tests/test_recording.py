@@ -252,6 +252,7 @@ def _stub_cli(*args):
     return p.returncode, p.stdout, p.stderr
 
 
+@pytest.mark.slow
 def test_cli_solve_rrd(tmp_path):
     code, out, err = _stub_cli("solve", "--method", "sqp", "--json")      # no --rrd: no rerun import
     assert code == 0, err

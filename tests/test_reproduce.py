@@ -20,6 +20,7 @@ def run_01(out: Path) -> None:
     reproduce.run(out, only="01", log=lambda line: None)
 
 
+@pytest.mark.slow
 def test_a_users_files_in_out_survive_a_run_and_a_rerun(tmp_path):
     out = tmp_path / "reports"
     (out / "notebooks").mkdir(parents=True)
@@ -50,6 +51,7 @@ def test_a_file_in_the_way_stops_the_run_before_anything_moves(tmp_path, capsys)
     assert theirs.read_text() == "a user's own notebook\n"
 
 
+@pytest.mark.slow
 def test_a_symlink_where_a_figure_goes_is_left_alone(tmp_path, capsys):
     out = tmp_path / "reports"
     run_01(out)
@@ -100,6 +102,7 @@ def test_a_read_only_out_is_refused(tmp_path, capsys):
         out.chmod(0o700)
 
 
+@pytest.mark.slow
 def test_sigterm_removes_the_staging_folder_and_the_next_run_removes_a_killed_ones(tmp_path):
     out = tmp_path / "reports"
     out.mkdir()

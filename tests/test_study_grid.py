@@ -117,6 +117,7 @@ def envs(paths):
     return {Path(p).stem: load(p) for p in paths}
 
 
+@pytest.mark.slow
 def test_the_same_table_on_the_builtin_map_a_local_cluster_and_a_remote_scheduler(tasks, scheduler, tmp_path):
     tables = {}
     for name, where in (("builtin", None), ("local", "local"), ("remote", scheduler)):
@@ -147,6 +148,7 @@ def run_cli(*argv: str, **kw) -> subprocess.Popen:
                             stderr=subprocess.PIPE, text=True, **kw)
 
 
+@pytest.mark.slow
 def test_a_killed_study_keeps_its_rows_and_resume_runs_only_the_rest(tmp_path, scheduler):
     task = write_task(tmp_path, "slow", starts=20)    # multi-start runs, slow enough to be caught halfway
     out = tmp_path / "study"
