@@ -44,9 +44,9 @@ PENALTY = 1e4
 PSO_OPTIONS = {"w": 0.7298, "c1": 1.4962, "c2": 1.4962}
 PARTICLES = 40
 PEERS = ("de", "cma", "pyswarms")
-LABELS = {"recommended": "recommended (alcpso solve)", "alcpso": "ALCPSO (paper settings)", "penalty": "CPSO + interior penalty", "sqp": "SQP (uniform start)",
-          "multistart": "multi-start SQP", "de": "scipy differential_evolution", "cma": "CMA-ES (cma)",
-          "pyswarms": "pyswarms + static penalty"}
+LABELS = {"recommended": "recommended (alcpso solve)", "alcpso": "ALCPSO (paper settings)",
+          "penalty": "CPSO + interior penalty", "sqp": "SQP (uniform start)", "multistart": "multi-start SQP",
+          "de": "scipy differential_evolution", "cma": "CMA-ES (cma)", "pyswarms": "pyswarms + static penalty"}
 
 
 def _box(problem, lo_fraction: float):

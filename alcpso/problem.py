@@ -189,10 +189,10 @@ class TimeJerkProblem:
         interior knot and at every interval's clamped vertex s* = clip(h M0 / (M0 - M1), 0, h), the
         acceleration at every interior knot, the jerk on every interval, and the total time; each
         divided by its limit x = value / limit and read "1 - x^2 >= 0" (both signs in one smooth
-        constraint: half as many as "1 -/+ x >= 0", and SLSQP's work per iteration grows with them). The vertex velocity is C^1 in h (at
-        an interior vertex dv/ds = 0; clamped to the interval's end it is that end's velocity). The
-        Jacobians are exact, through ``spline.tangent`` (one more batched tridiagonal solve with n
-        right-hand sides), not finite differences.
+        constraint: half as many as "1 -/+ x >= 0", and SLSQP's work per iteration grows with them).
+        The vertex velocity is C^1 in h (at an interior vertex dv/ds = 0; clamped to the interval's
+        end it is that end's velocity). The Jacobians are exact, through ``spline.tangent`` (one more
+        batched tridiagonal solve with n right-hand sides), not finite differences.
 
         Parameters
         ----------

@@ -217,7 +217,8 @@ def urdf_chain(path, base_link: str, tip_link: str) -> list[str]:
     links = {link.get("name") for link in root.findall("link")}
     for label, name in (("base_link", base_link), ("tip_link", tip_link)):
         if name not in links:
-            raise ValueError(f"{path.name} has no link {name!r} ({label}); its links: {', '.join(sorted(map(str, links)))}")
+            raise ValueError(f"{path.name} has no link {name!r} ({label}); "
+                             f"its links: {', '.join(sorted(map(str, links)))}")
     parent_of = {}
     for j in root.findall("joint"):
         parent, child = j.find("parent"), j.find("child")

@@ -102,7 +102,8 @@ def main(argv=None) -> int:
                                  "% of the best as many best-known points", "IGD"], rows))
         ours = q.loc["ours"]
         if "NSGA-II 1x" in q.index:
-            checks.append(f"- {name}: our hypervolume {'>=' if ours['hypervolume'] >= q.at['NSGA-II 1x', 'hypervolume'] else '<'} "
+            at_least = ours["hypervolume"] >= q.at["NSGA-II 1x", "hypervolume"]
+            checks.append(f"- {name}: our hypervolume {'>=' if at_least else '<'} "
                           f"NSGA-II's at the same evaluations ({ours['hypervolume']:.6f} vs "
                           f"{q.at['NSGA-II 1x', 'hypervolume']:.6f})")
         below, same = 100 - ours["hv % of best-known"], 100 - ours["hv % of best-known, same size"]
@@ -116,10 +117,11 @@ def main(argv=None) -> int:
         checks.insert(0, f"- paper: {paper_row[1]} points in {wall:.2f} s wall (target <= {TARGET_WALL_S:g} s: "
                          f"{'met' if wall <= TARGET_WALL_S else 'NOT met'}; load average before the run {load_before})")
     m = machine()
+    command = " ".join([".venv/bin/python", "benchmarks/pareto.py", *(argv if argv is not None else sys.argv[1:])])
     text = "\n".join([
         "# Pareto fronts: timing and quality (benchmarks/pareto.py)", "",
         f"- date: {_dt.datetime.now(_dt.UTC):%Y-%m-%d %H:%M} UTC",
-        f"- command: `{' '.join(['.venv/bin/python', 'benchmarks/pareto.py', *(argv if argv is not None else sys.argv[1:])])}`",
+        f"- command: `{command}`",
         f"- machine: {m['cpu']}; load average before / after: {load_before} / {load_average()}",
         f"- {a.jobs} worker processes (pool start-up {pool_s:.1f} s, not in the front's wall time)", "",
         "## Targets", "", *checks, "",

@@ -121,7 +121,8 @@ def section_table2(rows, refs: dict, repeats: int, seed: int) -> tuple[str, floa
         total += r.wall_best
         body.append([f"{r.k_t:g}", fmt_g(pf), f"{r.objective:.6g}" + ("" if r.feasible else " (infeasible)"),
                      _pct(gap_percent(r.objective, pf)),
-                     fmt_g(ref.objective, 8) if ref else "–", _pct(gap_percent(r.objective, ref.objective)) if ref else "–",
+                     fmt_g(ref.objective, 8) if ref else "–",
+                     _pct(gap_percent(r.objective, ref.objective)) if ref else "–",
                      fmt_g(psum), f"{r.total_time:.4f}", f"{r.max_violation:.2g}", r.nfev, r.generations,
                      f"{pt:g} s", fmt_s(r.wall_best), fmt_s(r.cpu_best), f"{pt / r.wall_best:,.0f}×"])
     cpu = sum(r.cpu_best for r in rows)
@@ -237,7 +238,8 @@ def section_throughput(problem: TimeJerkProblem, thr, stages) -> tuple[str, floa
            f"`time.perf_counter`: for `evaluate`, best of {thr['k']} repeats per size, going round the sizes "
            f"{thr['rounds']} times (best over the rounds; the median column is the median repeat); for the "
            "loops, best of a few repeats. Each repeat lasts ≥ 20–50 ms so the timer's resolution does not "
-           "matter. The CPU-time column is the rate by process CPU time (what other load cannot take away). Swarms are uniform on the simplex Σh ≤ T_m (where "
+           "matter. The CPU-time column is the rate by process CPU time (what other load cannot take away). "
+           "Swarms are uniform on the simplex Σh ≤ T_m (where "
            "the solvers search). Peers, on the same particles:", "",
            "- **CubicSpline loop**: a plain Python loop over particles, each building one "
            "`scipy.interpolate.CubicSpline` (clamped: zero end velocity) through all 9 knots for the 3 "
@@ -276,7 +278,8 @@ def section_throughput(problem: TimeJerkProblem, thr, stages) -> tuple[str, floa
             "there means 400 µs per call, i.e. "
             + (f"{need * 1e6:.2f} µs per particle at this fixed cost." if need > 0 else
                "less than the fixed cost alone.")
-            + f" At P = {big} a particle costs {per_big * 1e6:.2f} µs ({per_big / per:.1f}× the per-particle cost above): "
+            + f" At P = {big} a particle costs {per_big * 1e6:.2f} µs "
+            f"({per_big / per:.1f}× the per-particle cost above): "
             f"`evaluate` goes in {blocks} blocks of {rows} particles, so that every temporary "
             f"stays below glibc's 128 KiB mmap threshold (`problem.BLOCK_ELEMENTS`; one block of {big} would "
             "pay a page fault per fresh page of every temporary, about half the rate), and each block pays "
@@ -396,7 +399,8 @@ def main(argv: list[str] | None = None) -> int:
         "## Goals",
         "",
         table(["goal", "target", "measured (wall time)", "by CPU time", "met (wall time)"],
-              [["Table 2, total ALCPSO solver time", f"< {table2.GOAL_TOTAL_S:g} s (paper: {table2.PAPER_TOTAL_S:.0f} s)",
+              [["Table 2, total ALCPSO solver time",
+                f"< {table2.GOAL_TOTAL_S:g} s (paper: {table2.PAPER_TOTAL_S:.0f} s)",
                 fmt_s(total), fmt_s(total_cpu),
                 "yes" if total < table2.GOAL_TOTAL_S else f"no ({total / table2.GOAL_TOTAL_S:.2f}× the goal)"],
                ["`problem.evaluate` at P = 400", f"≥ {GOAL_RATE:,} /s", f"{rate:,.0f} /s", f"{rate_cpu:,.0f} /s",

@@ -141,36 +141,40 @@ def render(rec, ms, al, args, started, elapsed) -> str:
                 "worst gap % | median wall s | max wall s | median CPU s | targets |",
                 "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for r in rec:
-            out.append(f"| {r['task']} | {r['joints']} | {r['n']} | {r['k_t']:g} | {r['polish']} | {r['feasible']}/{r['runs']} "
-                       f"| {r['worst_violation']:.1e} | {r['best_known']:.6f} | {r['median_gap']:+.5f} | {r['worst_gap']:+.5f} "
-                       f"| {r['median_wall']:.3f} | {r['max_wall']:.3f} | {r['median_cpu']:.3f} | {'met' if r['ok'] else 'NOT met'} |")
+            out.append(f"| {r['task']} | {r['joints']} | {r['n']} | {r['k_t']:g} | {r['polish']} "
+                       f"| {r['feasible']}/{r['runs']} | {r['worst_violation']:.1e} | {r['best_known']:.6f} "
+                       f"| {r['median_gap']:+.5f} | {r['worst_gap']:+.5f} | {r['median_wall']:.3f} "
+                       f"| {r['max_wall']:.3f} | {r['median_cpu']:.3f} | {'met' if r['ok'] else 'NOT met'} |")
         met = sum(r["ok"] for r in rec)
         out += ["", f"Targets met on {met} of {len(rec)} task/weighting rows.", ""]
     if al:
         out += ["## For comparison: ALCPSO with the paper's settings (`--method alcpso`)", "",
-                "| task | K_T | runs | feasible | median gap % | worst gap % | median wall s |", "|---|---|---|---|---|---|---|"]
+                "| task | K_T | runs | feasible | median gap % | worst gap % | median wall s |",
+                "|---|---|---|---|---|---|---|"]
         for r in al:
-            out.append(f"| {r['task']} | {r['k_t']:g} | {r['runs']} | {r['feasible']}/{r['runs']} | {r['median_gap']:+.3f} "
-                       f"| {r['worst_gap']:+.3f} | {r['median_wall']:.2f} |")
+            out.append(f"| {r['task']} | {r['k_t']:g} | {r['runs']} | {r['feasible']}/{r['runs']} "
+                       f"| {r['median_gap']:+.3f} | {r['worst_gap']:+.3f} | {r['median_wall']:.2f} |")
         out.append("")
     if ms:
         out += ["## Multi-start SQP: exact gradients against finite differences, same starts", "",
                 "fd = the SLSQP run of the multi-start before exact gradients (`benchmarks/fd_baseline.py`: central "
-                "differences, both signs as separate constraints, f unscaled, one start after the other); exact = "
-                "`alcpso.solvers.sqp.multistart` now (exact Jacobians, one constraint 1 - x^2 per piece, f scaled by "
-                "its value at the uniform start, every start's SLSQP in lockstep with one batched evaluation per step: "
-                "`alcpso.solvers.slsqp`). Same seed, same starts (the uniform start and uniform points on the simplex). "
+                "differences, both signs as separate constraints, f unscaled, one start after the other); "
+                "exact = `alcpso.solvers.sqp.multistart` now (exact Jacobians, one constraint 1 - x^2 per piece, "
+                "f scaled by its value at the uniform start, every start's SLSQP in lockstep with one batched "
+                "evaluation per step: `alcpso.solvers.slsqp`). Same seed, same starts (the uniform start and "
+                "uniform points on the simplex). "
                 "at best = starts whose run ends feasible within 1e-6 of the best f of both; "
                 "ms/it = wall time per SLSQP iteration.", "",
-                "| task | n | K_T | starts | fd f | fd wall s | fd at best | fd ms/it | exact f | exact wall s | exact at best "
-                "| exact ms/it | speed-up (wall) | speed-up (per iteration) |",
+                "| task | n | K_T | starts | fd f | fd wall s | fd at best | fd ms/it | exact f | exact wall s "
+                "| exact at best | exact ms/it | speed-up (wall) | speed-up (per iteration) |",
                 "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for r in ms:
             it_fd = 1e3 * r["wall_fd"] / max(r["nit_fd"], 1)
             it_ex = 1e3 * r["wall_exact"] / max(r["nit_exact"], 1)
-            out.append(f"| {r['task']} | {r['n']} | {r['k_t']:g} | {r['starts']} | {r['f_fd']:.6f} | {r['wall_fd']:.2f} "
-                       f"| {r['hits_fd']} | {it_fd:.2f} | {r['f_exact']:.6f} | {r['wall_exact']:.2f} | {r['hits_exact']} "
-                       f"| {it_ex:.2f} | {r['wall_fd'] / r['wall_exact']:.1f}x | {it_fd / it_ex:.1f}x |")
+            out.append(f"| {r['task']} | {r['n']} | {r['k_t']:g} | {r['starts']} | {r['f_fd']:.6f} "
+                       f"| {r['wall_fd']:.2f} | {r['hits_fd']} | {it_fd:.2f} | {r['f_exact']:.6f} "
+                       f"| {r['wall_exact']:.2f} | {r['hits_exact']} | {it_ex:.2f} "
+                       f"| {r['wall_fd'] / r['wall_exact']:.1f}x | {it_fd / it_ex:.1f}x |")
         total_fd = sum(r["wall_fd"] for r in ms)
         total_ex = sum(r["wall_exact"] for r in ms)
         out += ["", f"All rows: {total_fd:.1f} s with finite differences, {total_ex:.1f} s exact "

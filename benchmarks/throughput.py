@@ -107,15 +107,15 @@ def measure(problem: TimeJerkProblem, sizes=(40, 400, 4000), seed: int = 0, k: i
     for _ in range(rounds):
         for P in sizes:
             H = swarms[P]
-            vec[P].append(best_of(lambda: problem.evaluate(H), k=k))
+            vec[P].append(best_of(lambda H=H: problem.evaluate(H), k=k))
     rows = []
     for P in sizes:
         best = min(t.best for t in vec[P])
         median = statistics.median(t.median for t in vec[P])
         cpu = min(t.cpu for t in vec[P])
         Hl = swarms[P][:min(P, loop_max)]
-        cs = best_of(lambda: loop_cubicspline(problem, Hl), k=loop_k, min_repeat_s=0.02)
-        ev = best_of(lambda: loop_evaluate(problem, Hl), k=loop_k, min_repeat_s=0.02)
+        cs = best_of(lambda Hl=Hl: loop_cubicspline(problem, Hl), k=loop_k, min_repeat_s=0.02)
+        ev = best_of(lambda Hl=Hl: loop_evaluate(problem, Hl), k=loop_k, min_repeat_s=0.02)
         row = {"P": P, "vec_rate": P / best, "vec_rate_median": P / median, "vec_rate_cpu": P / cpu,
                "vec_call_s": best, "vec_call_cpu_s": cpu, "cs_rate": len(Hl) / cs.best,
                "cs_rate_cpu": len(Hl) / cs.cpu, "ev_rate": len(Hl) / ev.best, "ev_rate_cpu": len(Hl) / ev.cpu,

@@ -18,7 +18,8 @@ def add_parser(sub) -> None:
 
     p = sub.add_parser("solve", help="optimise h; exit 0 when feasible, 3 when not")
     p.add_argument("--method", choices=METHODS, default=DEFAULT_METHOD,
-                   help=f"default: {DEFAULT_METHOD} (this package's choice for any task); alcpso: the paper's algorithm")
+                   help=f"default: {DEFAULT_METHOD} (this package's choice for any task); "
+                   "alcpso: the paper's algorithm")
     p.add_argument("--seed", type=int, help="seed of every random choice (default: [seeds] default)")
     p.add_argument("--csv", metavar="OUT", help="write the sampled trajectory: t, q1, v1, a1, jerk1, ... "
                    "('-': standard output)")

@@ -115,12 +115,15 @@ def marginal(table):
 
     n = table.index.to_numpy()
     out = []
+
+    def per_point(column, a, b):
+        return (table.at[b, column] - table.at[a, column]) / (b - a)
+
     for a, b in zip(n[:-1], n[1:]):
-        k = b - a
         out.append({"from": a, "to": b,
-                    "max deviation [mm] per point": (table.at[b, "max deviation [mm]"] - table.at[a, "max deviation [mm]"]) / k,
-                    "rms deviation [mm] per point": (table.at[b, "rms deviation [mm]"] - table.at[a, "rms deviation [mm]"]) / k,
-                    "total time [s] per point": (table.at[b, "total time [s]"] - table.at[a, "total time [s]"]) / k,
+                    "max deviation [mm] per point": per_point("max deviation [mm]", a, b),
+                    "rms deviation [mm] per point": per_point("rms deviation [mm]", a, b),
+                    "total time [s] per point": per_point("total time [s]", a, b),
                     "max deviation ratio": table.at[b, "max deviation [mm]"] / table.at[a, "max deviation [mm]"]})
     return pd.DataFrame(out).set_index(["from", "to"])
 

@@ -60,7 +60,8 @@ def peer_trajectories(plan_points_deg, limits, grid: int = 1000,
         if not have[library]:
             if library not in missing:
                 missing.append(library)
-                log(f"{library} is not installed, so its rows are left out: pip install \"alcpso[{controllers.EXTRA}]\"")
+                log(f"{library} is not installed, so its rows are left out: "
+                    f"pip install \"alcpso[{controllers.EXTRA}]\"")
             continue
         out[label] = make(plan_points_deg, limits, grid)
     return out

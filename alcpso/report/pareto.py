@@ -203,7 +203,7 @@ def compare(tasks: Mapping[str, Environment], points: int = DEFAULT_POINTS, meth
             out[name]["nsga"][f] = r
         say(f"pareto  {len(jobs)} NSGA-II runs ({', '.join(f'{f}x' for f in factors)} our evaluations): "
             f"{time.perf_counter() - t0:.1f} s")
-    for name, r in out.items():
+    for r in out.values():
         ours = nondominated(r["front"])
         fronts = {"ours": (ours["total_time"].to_numpy(), ours["jerk_integral"].to_numpy())}
         counts = {"ours": r["evaluations"]}

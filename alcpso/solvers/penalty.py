@@ -49,7 +49,7 @@ def interior_penalty(problem: TimeJerkProblem, settings: PenaltySettings, seed: 
     best_f, best_L, best_v, rs = [], [], [], []
     nit = nfev = 0
     converged = False
-    for nu in range(1, s.nu_max + 1):
+    for _ in range(s.nu_max):
         x0 = init(rng, s.particles)
         nfev += init.evaluations                   # what the sampler evaluated
         sw = cpso(F, lo, hi, particles=s.particles, iterations=s.k_max, rng=rng, c1=s.c1, c2=s.c2,
@@ -72,7 +72,7 @@ def interior_penalty(problem: TimeJerkProblem, settings: PenaltySettings, seed: 
     if x is None:
         x, how = sw.x, "no strictly feasible starting point found"
     else:
-        how = (f"converged at step {nu} (eq. 13, r = {r:.3g})" if converged
+        how = (f"converged at step {len(rs)} (eq. 13, r = {r:.3g})" if converged
                else f"nu_max = {s.nu_max} steps reached without convergence")
     return Result.at(problem, x, method="penalty", nit=nit, nfev=nfev, wall_s=time.perf_counter() - t0,
                      seed=seed, message=f"interior penalty: {how}", history=history)
