@@ -98,8 +98,8 @@ def test_notebooks_run_with_their_own_defaults(tmp_path):
 
     for name in NAMES:
         papermill.execute_notebook(str(NOTEBOOK_DIR / f"{name}.ipynb"), str(tmp_path / f"{name}.ipynb"),
-                                   parameters=NOT_DEFAULT.get(name, {}), kernel_name=reproduce.KERNEL, cwd=str(tmp_path), progress_bar=False,
-                                   extra_arguments=["--log-level=CRITICAL"])
+                                   parameters=NOT_DEFAULT.get(name, {}), kernel_name=reproduce.KERNEL,
+                                   cwd=str(tmp_path), progress_bar=False, extra_arguments=["--log-level=CRITICAL"])
     out = tmp_path / "output"                       # the notebooks' default out_dir, beside them
     for fig in ("fig1", "fig2", "fig3"):
         assert (out / "figures" / f"{fig}.png").stat().st_size > 10_000

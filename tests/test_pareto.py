@@ -240,7 +240,8 @@ def test_refined_front_covers_more_than_one_round_of_the_same_size():
     refined = pareto.front(env, 8, map=builtins.map, schemes=["epsilon"], progress=lambda line: None,
                            anchor_records=a)
     assert len(refined) == 8 and refined["feasible"].all()
-    fronts = {name: (pareto.nondominated(df)["total_time"].to_numpy(), pareto.nondominated(df)["jerk_integral"].to_numpy())
+    fronts = {name: (pareto.nondominated(df)["total_time"].to_numpy(),
+                     pareto.nondominated(df)["jerk_integral"].to_numpy())
               for name, df in (("one", one), ("refined", refined))}
     q = pareto.quality(fronts, pareto.best_known_front(*fronts.values()))
     assert q.at["refined", "hypervolume"] > q.at["one", "hypervolume"]

@@ -53,7 +53,8 @@ def test_each_peer_keeps_its_budget_and_its_seed(peer):
     job = study.Job("paper", peer, 1.0, 100.0, 11)
     a, b = peers.run(ENV, job, per_interval=100), peers.run(ENV, job, per_interval=100)
     assert a["error"] == "" and a["h"] == b["h"] and a["trace"].count(",") == b["trace"].count(",")
-    assert a["nfev"] <= 800 and a["nfev"] >= 800 - 40          # 100 per interval, 8 intervals, a generation short at most
+    # 100 per interval, 8 intervals, a generation short at most
+    assert a["nfev"] <= 800 and a["nfev"] >= 800 - 40
     e = PROBLEM.evaluate(np.array([json.loads(a["h"])]))
     assert (a["objective"], a["max_violation"]) == (e.objective[0], e.max_violation[0])
     trace = np.array(json.loads(a["trace"]))

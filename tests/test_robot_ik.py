@@ -78,7 +78,8 @@ def test_joint_positions_end_at_forward_and_keep_link_lengths():
     assert P.shape == (10, 4, 2)
     np.testing.assert_allclose(P[:, 0], 0.0)
     np.testing.assert_allclose(P[:, -1], arm.forward(q), atol=1e-9)
-    np.testing.assert_allclose(np.linalg.norm(np.diff(P, axis=1), axis=-1), np.broadcast_to(arm.link_lengths_mm, (10, 3)))
+    np.testing.assert_allclose(np.linalg.norm(np.diff(P, axis=1), axis=-1),
+                               np.broadcast_to(arm.link_lengths_mm, (10, 3)))
 
 
 def test_wrong_number_of_angles_is_refused(arm):
@@ -112,8 +113,10 @@ def test_angle_is_continuous_monotone_and_ends_at_turn(path):
 def test_rates_are_the_derivatives(path):
     t = np.linspace(0.003, 0.397, 200)
     s = 1e-7
-    np.testing.assert_allclose(path.angle_rate(t), (path.angle(t + s) - path.angle(t - s)) / (2 * s), rtol=1e-5, atol=1e-3)
-    np.testing.assert_allclose(path.velocity(t), (path.position(t + s) - path.position(t - s)) / (2 * s), rtol=1e-5, atol=1e-2)
+    np.testing.assert_allclose(path.angle_rate(t), (path.angle(t + s) - path.angle(t - s)) / (2 * s),
+                               rtol=1e-5, atol=1e-3)
+    np.testing.assert_allclose(path.velocity(t), (path.position(t + s) - path.position(t - s)) / (2 * s),
+                               rtol=1e-5, atol=1e-2)
     np.testing.assert_allclose(path.position(0.0), [4000.0, 0.0], atol=1e-9)
     np.testing.assert_allclose(path.position(0.2), [3200.0, 0.0], atol=1e-9)   # half-way round
     np.testing.assert_allclose(np.linalg.norm(path.position(t) - path.center_mm, axis=-1), 400.0)

@@ -146,8 +146,8 @@ def test_planar_arm_as_urdf_gives_the_same_plan_points(tmp_path, env):
     z = 0: the same plan points as the planar model (both circles start where the start tip projects)."""
     pytest.importorskip("pinocchio")
     L = env.robot.link_lengths_mm
-    rows = tuple((l, 0.0, 0.0, 0.0) for l in L)
-    urdf = dh_as_urdf(rows, tmp_path)
+    rows = tuple((length, 0.0, 0.0, 0.0) for length in L)
+    dh_as_urdf(rows, tmp_path)  # arm.urdf, read by urdf.toml below
     common = f"""
 [path]
 radius_mm = 400.0
@@ -459,7 +459,8 @@ MORE_BAD = {
                                         'plan_points = 3'), "normal is for a circle in space"),
     "start angle in space": (puma_text(path='center_mm = [700.0, -150.0, 80.0]\nnormal = [1.0, 0.0, 0.0]\n'
                                        'start_angle_deg = 0.0\nradius_mm = 100.0\nturn_deg = 360.0\nramp_deg = 60.0\n'
-                                       'ramp_time_s = 0.5\nplan_points = 7'), "start_angle_deg is for a circle in the plane"),
+                                       'ramp_time_s = 0.5\nplan_points = 7'),
+                             "start_angle_deg is for a circle in the plane"),
     "unknown path kind": (planar_text([1.0], [0], 'kind = "spline"\nplan_points = 3'), "kind must be one of"),
     "task": (planar_text([1000.0, 800.0], [0, 10], LINE.format(a="1200, 0", b="1000, 0", k=3), 'task = "joint"'),
              '[ik] task must be "position" or "pose"'),
@@ -478,7 +479,8 @@ def test_urdf_without_pinocchio_names_the_extra(tmp_path, monkeypatch, capsys):
     import sys
 
     dh_as_urdf(((100.0, 0.0, 0.0, 0.0),) * 3, tmp_path)
-    text = urdf_text().replace("start_mm = [0, 0, 0]\nend_mm = [1, 0, 0]", "start_mm = [300, 0, 0]\nend_mm = [250, 0, 0]")
+    text = urdf_text().replace("start_mm = [0, 0, 0]\nend_mm = [1, 0, 0]",
+                               "start_mm = [300, 0, 0]\nend_mm = [250, 0, 0]")
     f = write_env(tmp_path, text)
     monkeypatch.setitem(sys.modules, "pinocchio", None)           # as if the extra were not installed
     assert cli.main(["ik", "--env", f]) == 2

@@ -48,7 +48,10 @@ def test_cpso_finds_the_minimum_of_a_shifted_sphere_and_rosenbrock():
     sw = cpso(lambda X: ((X - centre) ** 2).sum(axis=1), np.full(5, -5.0), np.full(5, 10.0),
               particles=40, iterations=300, rng=np.random.default_rng(1))
     assert sw.value < 1e-10 and np.allclose(sw.x, centre, atol=1e-5)
-    ros = lambda X: 100 * (X[:, 1] - X[:, 0] ** 2) ** 2 + (1 - X[:, 0]) ** 2
+
+    def ros(X):
+        return 100 * (X[:, 1] - X[:, 0] ** 2) ** 2 + (1 - X[:, 0]) ** 2
+
     sw = cpso(ros, np.full(2, -2.0), np.full(2, 2.0), particles=40, iterations=300, rng=np.random.default_rng(2))
     assert np.allclose(sw.x, [1.0, 1.0], atol=1e-3)
 
@@ -71,7 +74,9 @@ def test_cpso_one_call_per_iteration_and_never_leaves_the_box(edge):
 
 
 def test_cpso_uses_only_the_generator_passed_in():
-    F = lambda X: (X ** 2).sum(axis=1)
+    def F(X):
+        return (X ** 2).sum(axis=1)
+
     np.random.seed(0)
     a = cpso(F, -np.ones(4), np.ones(4), particles=10, iterations=20, rng=np.random.default_rng(5))
     np.random.seed(1)

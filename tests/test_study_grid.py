@@ -285,6 +285,7 @@ def test_two_files_with_one_stem_and_the_grid_order(tasks, tmp_path, capsys):
 
 
 def test_import_stays_light():
-    code = "import sys, alcpso.study, alcpso.cli; print([m for m in ('dask', 'distributed', 'pyarrow', 'pandas') if m in sys.modules])"
+    code = ("import sys, alcpso.study, alcpso.cli; "
+            "print([m for m in ('dask', 'distributed', 'pyarrow', 'pandas') if m in sys.modules])")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
