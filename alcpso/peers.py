@@ -148,8 +148,8 @@ def pyswarms(problem: TimeJerkProblem, lo_fraction: float, seed: int, budget: in
     -------
     (h, nfev, note): the swarm's best point, the rows it evaluated, a short note.
 
-    Example
-    -------
+    Examples
+    --------
     >>> from alcpso import load, TimeJerkProblem, peers
     >>> h, nfev, note = peers.pyswarms(TimeJerkProblem.from_environment(load()), 1e-3, 1, 400)
     >>> nfev, h.shape
@@ -175,8 +175,8 @@ def differential_evolution(problem: TimeJerkProblem, lo_fraction: float, seed: i
     -------
     (h, nfev, note)
 
-    Example
-    -------
+    Examples
+    --------
     >>> from alcpso import load, TimeJerkProblem, peers
     >>> h, nfev, note = peers.differential_evolution(TimeJerkProblem.from_environment(load()), 1e-3, 1, 400)
     >>> nfev <= 400 + 40
@@ -209,8 +209,8 @@ def cma_es(problem: TimeJerkProblem, lo_fraction: float, seed: int, budget: int,
     -------
     (h, nfev, note): the best point it evaluated, the rows it evaluated, a short note.
 
-    Example
-    -------
+    Examples
+    --------
     >>> from alcpso import load, TimeJerkProblem, peers
     >>> h, nfev, note = peers.cma_es(TimeJerkProblem.from_environment(load()), 1e-3, 1, 400)
     >>> nfev <= 400
@@ -299,8 +299,8 @@ def run(env: Environment, job, per_interval: int = 2000) -> dict[str, Any]:
     capped at ``nfev``: what a solver evaluates after its search (its history, the re-evaluation of
     its answer) is bookkeeping, not search. A run that raises is a row with its error.
 
-    Example
-    -------
+    Examples
+    --------
     >>> from alcpso import load, peers, study
     >>> row = peers.run(load(), study.Job("paper", "sqp", 1.0, 100.0, 1))
     >>> row["feasible"], row["error"], len(json.loads(row["trace"])) >= 1

@@ -31,8 +31,8 @@ def suite() -> list[Path]:
     list of pathlib.Path
         Every ``*.toml`` under the shipped ``data/problems/``.
 
-    Example
-    -------
+    Examples
+    --------
     >>> from alcpso import problems
     >>> "paper" in [p.stem for p in problems.suite()]
     True
@@ -52,8 +52,8 @@ def task(name: str) -> schema.Environment:
     -------
     alcpso.schema.Environment
 
-    Example
-    -------
+    Examples
+    --------
     >>> from alcpso import problems
     >>> problems.task("five_joint").joints
     5
@@ -123,8 +123,8 @@ def random_task(joints: int, points: int, seed: int) -> schema.Environment:
     alcpso.schema.Environment
         With K_T weightings 1, 0.5 and 0.
 
-    Example
-    -------
+    Examples
+    --------
     >>> from alcpso import problems
     >>> from alcpso.problem import TimeJerkProblem
     >>> env = problems.random_task(6, 10, seed=1)

@@ -52,8 +52,8 @@ def sweep(env: Environment, counts, *, k_t: float = 1.0, method: str = "sqp",
         The table (one row per count) and, per count, ``{"trajectory", "deviation", "result",
         "env"}``.
 
-    Example
-    -------
+    Examples
+    --------
     >>> from alcpso import environment
     >>> from alcpso.report import accuracy
     >>> env = environment.load(overrides={"sqp": {"starts": 1}})
@@ -103,8 +103,8 @@ def marginal(table):
     pandas.DataFrame
         One row per pair of consecutive counts (index ``from``, ``to``).
 
-    Example
-    -------
+    Examples
+    --------
     >>> import pandas as pd
     >>> t = pd.DataFrame({"max deviation [mm]": [40.0, 10.0], "rms deviation [mm]": [20.0, 4.0],
     ...                   "total time [s]": [26.0, 25.0]}, index=[7, 13])

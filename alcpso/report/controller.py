@@ -46,8 +46,8 @@ def peer_trajectories(plan_points_deg, limits, grid: int = 1000,
     dict
         label -> trajectory (``alcpso.controllers.Timed``), in the order of PEERS.
 
-    Example
-    -------
+    Examples
+    --------
     >>> from alcpso import load
     >>> from alcpso.ik import plan_points
     >>> env = load()
@@ -89,8 +89,8 @@ def comparison_table(trajectories: Mapping[str, object], env: Environment, rate_
     pandas.DataFrame
         Indexed by label.
 
-    Example
-    -------
+    Examples
+    --------
     >>> from alcpso import load, TimeJerkProblem
     >>> env = load()
     >>> p = TimeJerkProblem.from_environment(env)

@@ -36,8 +36,8 @@ SIZES: dict[str, dict[str, Any]] = {
 def size(name: str) -> dict[str, Any]:
     """One of SIZES by name (an unknown name is an InputError naming the choices).
 
-    Example
-    -------
+    Examples
+    --------
     >>> from alcpso.report import suite
     >>> suite.size("tiny")["seeds"]
     1
@@ -53,8 +53,8 @@ def tasks(names: Sequence[str] | None = None, overrides: Mapping[str, Mapping[st
     """{stem: Environment} of the suite's task files (``names`` None: all), with ``overrides`` on the
     settings sections of each, validated as the file is.
 
-    Example
-    -------
+    Examples
+    --------
     >>> from alcpso.report import suite
     >>> list(suite.tasks(["paper"]))
     ['paper']
@@ -131,8 +131,8 @@ def hits(runs, best, precisions: Sequence[float] = PRECISIONS):
     """A row per (run, precision): the evaluations and seconds at which the run's best feasible f
     first came within ``precision`` (relative) of the best-known f; inf when it never did.
 
-    Example
-    -------
+    Examples
+    --------
     >>> import pandas as pd
     >>> from alcpso.report import suite
     >>> runs = pd.DataFrame({"problem": ["a"], "method": ["x"], "k_t": [1.0], "seed": [1],
@@ -161,8 +161,8 @@ def success(runs, best, precision: float = 1e-3):
     """Success rate (feasible answer within ``precision`` of the best-known f) per method (rows) and
     task (columns), over its weightings and seeds, and ``all`` over every task.
 
-    Example
-    -------
+    Examples
+    --------
     >>> import pandas as pd
     >>> from alcpso.report import suite
     >>> runs = pd.DataFrame({"problem": ["a", "a"], "method": ["x", "x"], "k_t": [1.0, 1.0],
@@ -197,8 +197,8 @@ def ecdf_figure(hit_table, labels: Mapping[str, str] | None = None):
     """COCO-style runtime ECDFs: the fraction of (run, precision) pairs reached (y) within a budget
     of evaluations (left) and seconds (right), log x, a line per method over every task.
 
-    Example
-    -------
+    Examples
+    --------
     >>> import pandas as pd
     >>> from alcpso.report import suite
     >>> h = pd.DataFrame({"method": ["x", "x"], "nfev": [10.0, float("inf")], "seconds": [0.1, float("inf")]})
@@ -252,8 +252,8 @@ def profile_figure(hit_table, precision: float = 1e-3, labels: Mapping[str, str]
     """Performance profiles for evaluations (left) and seconds (right): rho_s(tau), the fraction of
     problems that method s solves within a factor tau of the best method on each (log2 tau).
 
-    Example
-    -------
+    Examples
+    --------
     >>> import pandas as pd
     >>> from alcpso.report import suite
     >>> h = pd.DataFrame({"problem": ["a", "a"], "k_t": [1.0, 1.0], "seed": [1, 1], "method": ["x", "y"],

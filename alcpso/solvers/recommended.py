@@ -79,8 +79,8 @@ def recommended(problem: TimeJerkProblem, settings: RecommendedSettings, sqp_set
         The best strictly feasible SLSQP result (max violation <= 1e-7), else the best within the
         feasibility tolerance 1e-4, else the least violating one.
 
-    Example
-    -------
+    Examples
+    --------
     >>> from alcpso import environment
     >>> env = environment.load()
     >>> p = TimeJerkProblem.from_environment(env, k_t=1.0)
