@@ -23,6 +23,10 @@ class Parser(argparse.ArgumentParser):
     """argparse that reports a bad argument as an InputError (one line, exit 2), not usage text."""
 
     def error(self, message: str):
+        # argparse puts "argument --flag: " before a type's message, which may name the flag already
+        flag = re.match(r"argument (\S+): ", message)
+        if flag and message[flag.end():].startswith(flag.group(1)):
+            message = message[flag.end():]
         raise InputError(message)
 
 
