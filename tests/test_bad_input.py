@@ -5,6 +5,7 @@ through symlinks and hard links, keeping a file's mode, and to standard output f
 from __future__ import annotations
 
 import json
+import math
 import os
 import stat
 
@@ -12,6 +13,7 @@ import numpy as np
 import pytest
 
 import alcpso
+import alcpso.ik
 from alcpso import cli
 from alcpso.errors import InputError
 from alcpso.solvers import solve
@@ -205,7 +207,9 @@ def test_overrides_are_validated_like_the_file():
     ("turn_deg = 360.0", "turn_deg = 1e300", "turn_deg must be at most"),
     ("damping = 1.0", "damping = 1e-300", "the IK integration failed"),
 ])
-def test_an_ik_that_cannot_work_says_why(capsys, tmp_path, old, new, needle):
+def test_an_ik_that_cannot_work_says_why(capsys, tmp_path, monkeypatch, old, new, needle):
+    # a loaded machine can make the failing integration last past the first progress line: not what is tested here
+    monkeypatch.setattr(alcpso.ik, "_PROGRESS_AFTER_S", math.inf)
     text = alcpso.resources.default_environment().read_text(encoding="utf-8")
     assert old in text
     f = tmp_path / "env.toml"
