@@ -138,7 +138,7 @@ def from_dict(raw: dict[str, Any], defaults: dict[str, Any] | None = None, sourc
         raise InputError(f"{where}: [waypoints] joints_deg has {joints} rows but [robot] has "
                          f"{robot.joints} links")
     settings["ik"] = fit_ik(where, settings["ik"], raw.get("ik", {}), robot)
-    return Environment(waypoints=waypoints, limits=_limits(where, raw["limits"], joints),
+    return Environment(waypoints=waypoints, limits=_limits(where, raw["limits"], joints, robot),
                        objective=_objective(where, raw["objective"]), robot=robot, path=path,
                        file=file, overrides=overrides, label=source, **settings)
 
@@ -290,8 +290,8 @@ def _waypoints(where: str, t: dict[str, Any]) -> Waypoints:
     return Waypoints("table", tuple(out))
 
 
-def _limits(where: str, t: dict[str, Any], joints: int) -> Limits:
-    need(where, "limits", t, Limits)
+def _limits(where: str, t: dict[str, Any], joints: int, robot: Robot | None) -> Limits:
+    need(where, "limits", t, Limits, optional=("torque_nm",))
 
     def per_joint(key: str) -> tuple[float, ...]:
         v = t[key]
@@ -299,8 +299,15 @@ def _limits(where: str, t: dict[str, Any], joints: int) -> Limits:
             return vector(where, "limits", key, v, length=joints, positive=True)
         return (number(where, "limits", key, v, positive=True),) * joints
 
+    torque = None
+    if "torque_nm" in t:
+        if robot is None or robot.model != "urdf":
+            what = "a joint-space task" if robot is None else f"a {robot.model} arm"
+            raise InputError(f"{where}: [limits] torque_nm needs a [robot] with inertias (model = \"urdf\"); "
+                             f"{what} has none")
+        torque = per_joint("torque_nm")
     return Limits(per_joint("velocity_deg_s"), per_joint("acceleration_deg_s2"), per_joint("jerk_deg_s3"),
-                  _total_time(where, t["total_time_s"]))
+                  _total_time(where, t["total_time_s"]), torque)
 
 
 def _total_time(where: str, value: Any) -> float:
@@ -311,8 +318,9 @@ def _total_time(where: str, value: Any) -> float:
 
 
 def _objective(where: str, t: dict[str, Any]) -> Objective:
-    need(where, "objective", t, Objective)
+    need(where, "objective", t, Objective, optional=("k_e",))
     alpha = number(where, "objective", "alpha", t["alpha"], nonnegative=True)
+    k_e = number(where, "objective", "k_e", t["k_e"], nonnegative=True) if "k_e" in t else 0.0
     k_t = t["k_t"] if isinstance(t["k_t"], list) else [t["k_t"]]
     values = vector(where, "objective", "k_t", k_t, nonnegative=True)
     seen: dict[str, float] = {}
@@ -323,7 +331,7 @@ def _objective(where: str, t: dict[str, Any]) -> Objective:
             raise InputError(f"{where}: [objective] k_t lists {label} twice ({seen[label]!r} and {v!r} "
                              "name the same runs); give each weighting once")
         seen[label] = v
-    return Objective(alpha, values)
+    return Objective(alpha, values, k_e)
 
 
 def check_k_t(k_t: float, label: str = "k_t") -> float:

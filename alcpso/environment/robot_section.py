@@ -13,17 +13,18 @@ from typing import Any
 from ..errors import InputError
 from ..robot import urdf_chain
 from ..schema import IKSettings, Robot
-from .values import variant, vector
+from .values import number, variant, vector
 
 ORIENTATION_WEIGHT = 1e6        # default task weight of an orientation row, mm²/rad²
 
 _MODELS = {"planar": ("link_lengths_mm", "start_deg"), "dh": ("dh", "start_deg"),
-           "urdf": ("urdf", "base_link", "tip_link", "start_deg")}
+           "urdf": ("urdf", "base_link", "tip_link", "start_deg", "gravity_m_s2", "payload_kg", "payload_com_mm")}
+_DYNAMICS = ("gravity_m_s2", "payload_kg", "payload_com_mm")     # optional: a URDF arm's inertias carry them
 
 
 def robot(where: str, t: dict[str, Any], folder: FilePath) -> Robot:
     """The [robot] table ``t`` read; a URDF file is found relative to ``folder`` (the environment's)."""
-    model = variant(where, "robot", t, "model", "planar", _MODELS)
+    model = variant(where, "robot", t, "model", "planar", _MODELS, optional=_DYNAMICS)
     if model == "planar":
         lengths = vector(where, "robot", "link_lengths_mm", t["link_lengths_mm"], positive=True)
         start = vector(where, "robot", "start_deg", t["start_deg"], length=len(lengths))
@@ -50,7 +51,15 @@ def robot(where: str, t: dict[str, Any], folder: FilePath) -> Robot:
     except ValueError as e:
         raise InputError(f"{where}: [robot] urdf: {e}") from None
     start = vector(where, "robot", "start_deg", t["start_deg"], length=len(chain))
-    return Robot((), start, model="urdf", urdf=str(urdf), base_link=t["base_link"], tip_link=t["tip_link"])
+    extra: dict[str, Any] = {}
+    if "gravity_m_s2" in t:
+        extra["gravity_m_s2"] = vector(where, "robot", "gravity_m_s2", t["gravity_m_s2"], length=3)
+    if "payload_kg" in t:
+        extra["payload_kg"] = number(where, "robot", "payload_kg", t["payload_kg"], nonnegative=True)
+    if "payload_com_mm" in t:
+        extra["payload_com_mm"] = vector(where, "robot", "payload_com_mm", t["payload_com_mm"], length=3)
+    return Robot((), start, model="urdf", urdf=str(urdf), base_link=t["base_link"], tip_link=t["tip_link"],
+                 **extra)
 
 
 def fit_ik(where: str, ik: IKSettings, own: dict[str, Any], robot: Robot | None) -> IKSettings:

@@ -22,11 +22,11 @@ def check_keys(where: str, section: str, table: dict[str, Any], cls: type) -> No
             raise InputError(f"{where}: [{section}] unknown key '{key}' (known: {', '.join(known)})")
 
 
-def need(where: str, section: str, table: dict[str, Any], cls: type) -> None:
-    """The keys of ``table`` are exactly the fields of ``cls``."""
+def need(where: str, section: str, table: dict[str, Any], cls: type, optional: tuple[str, ...] = ()) -> None:
+    """The keys of ``table`` are exactly the fields of ``cls`` (those of ``optional`` may be absent)."""
     check_keys(where, section, table, cls)
     for f in fields(cls):
-        if f.name not in table:
+        if f.name not in table and f.name not in optional:
             raise InputError(f"{where}: [{section}] missing key '{f.name}'")
 
 

@@ -32,6 +32,12 @@ class Robot:
         The URDF file of a ``"urdf"`` arm, resolved to an absolute path.
     base_link, tip_link : str, optional
         The chain of a ``"urdf"`` arm, from base_link to tip_link.
+    gravity_m_s2 : tuple of 3 float
+        Gravity in the base frame, m/s² (what the joint torques hold up).
+    payload_kg : float
+        A point mass carried at the tip, added to the last link of the chain (0: none).
+    payload_com_mm : tuple of 3 float
+        Where that mass sits, in the tip link's frame, mm.
     """
 
     link_lengths_mm: tuple[float, ...]
@@ -41,6 +47,9 @@ class Robot:
     urdf: str | None = None
     base_link: str | None = None
     tip_link: str | None = None
+    gravity_m_s2: tuple[float, float, float] = (0.0, 0.0, -9.81)
+    payload_kg: float = 0.0
+    payload_com_mm: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     @property
     def joints(self) -> int:
@@ -155,12 +164,15 @@ class Limits:
         Jerk limit of each joint, deg/s³.
     total_time_s : float
         Upper bound T_m on the trajectory's duration, s.
+    torque_nm : tuple of float or None
+        Torque limit of each joint, N m, from the robot's inertias and gravity (None: no torque limit).
     """
 
     velocity_deg_s: tuple[float, ...]
     acceleration_deg_s2: tuple[float, ...]
     jerk_deg_s3: tuple[float, ...]
     total_time_s: float
+    torque_nm: tuple[float, ...] | None = None
 
 
 @dataclass(frozen=True)
@@ -173,7 +185,11 @@ class Objective:
         Elastic coefficient α of the sum of squared jerks (s⁵/deg², so that it adds to seconds).
     k_t : tuple of float
         Time weightings K_T in [0, 1] to run (K_J = 1 - K_T), each once.
+    k_e : float
+        Weight of the energy term, the integral of the summed squared joint torques (s per N² m² s,
+        so that it adds to seconds); 0: none. Needs a robot with inertias.
     """
 
     alpha: float
     k_t: tuple[float, ...]
+    k_e: float = 0.0

@@ -1,0 +1,157 @@
+"""Joint torques of a URDF arm along a trajectory: τ = RNEA(q, q̇, q̈) through Pinocchio, with gravity and
+a payload, and their derivatives for the torque constraints of the problem.
+
+A trajectory is in degrees (q, q̇, q̈ in deg, deg/s, deg/s²); torques are in N m. Pinocchio evaluates one
+configuration per C++ call, so a batch is a loop over samples (each a single call for the whole chain);
+everything around it (the configurations, the unit changes, the chain rule) is done on whole arrays.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import InputError
+
+DEG = np.pi / 180.0
+
+
+class ArmDynamics:
+    """The inverse dynamics of the chain of a :class:`alcpso.robot.URDFArm`.
+
+    Parameters
+    ----------
+    arm : URDFArm
+        The chain; its model is copied, so the arm's own kinematics stay as they were.
+    gravity_m_s2 : 3 floats
+        Gravity in the base link's frame, m/s².
+    payload_kg : float
+        A point mass added to the body of the chain's last joint, at ``payload_com_mm`` in the tip
+        link's frame (mm).
+
+    Raises
+    ------
+    InputError
+        A link moved by a joint of the chain has no mass (its URDF has no ``<inertial>``): torques would
+        be meaningless. The message names the link.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from alcpso import resources, robot
+    >>> arm = robot.URDFArm(resources.data("robots", "ur5_inertial.urdf"), "base_link", "tool0")
+    >>> dyn = ArmDynamics(arm)
+    >>> np.round(dyn.torques(np.zeros(6), np.zeros(6), np.zeros(6)), 3)[:3]   # arm stretched out
+    array([  0.   , -59.171, -15.684])
+    """
+
+    def __init__(self, arm, gravity_m_s2=(0.0, 0.0, -9.81), payload_kg: float = 0.0,
+                 payload_com_mm=(0.0, 0.0, 0.0)):
+        pin = arm._pin
+        self._pin = pin
+        self.joints = arm.joints
+        self.joint_names = arm.joint_names
+        model = pin.Model(arm.model)
+        data = model.createData()
+        x0 = pin.neutral(model)
+        pin.forwardKinematics(model, data, x0)
+        pin.updateFramePlacements(model, data)
+        base = data.oMf[arm._base].rotation                  # base axes -> world axes
+        model.gravity.linear = base @ np.asarray(gravity_m_s2, float)
+        if payload_kg > 0:
+            frame = model.frames[arm._tip]
+            com = frame.placement.act(np.asarray(payload_com_mm, float) / 1000.0)
+            model.inertias[frame.parentJoint] += pin.Inertia(float(payload_kg), com, np.zeros((3, 3)))
+        for jid in arm._joint_ids:
+            if not model.inertias[jid].mass > 0.0:
+                raise InputError(f"[robot] urdf: link {self._child_link(model, jid)!r} (moved by joint "
+                                 f"{model.names[jid]!r}) has no mass: its <inertial> is missing, so the "
+                                 "model has no torques")
+        self.model, self.data = model, data
+        self.gravity_m_s2 = tuple(float(g) for g in gravity_m_s2)
+        self._iv = np.asarray(arm._iv)
+        iq, nq = np.asarray(arm._iq), np.asarray(arm._nq)
+        self._iq, self._one = iq, nq == 1                   # a continuous joint has 2 (cos, sin)
+        self._x0 = x0
+
+    def _child_link(self, model, jid: int) -> str:
+        bodies = [f.name for f in model.frames if f.type == self._pin.FrameType.BODY and f.parentJoint == jid]
+        return bodies[0] if bodies else model.names[jid]
+
+    def _inputs(self, q, qd, qdd):
+        q, qd, qdd = (np.asarray(v, float) for v in (q, qd, qdd))
+        q, qd, qdd = np.broadcast_arrays(q, qd, qdd)
+        if q.shape[-1:] != (self.joints,):
+            raise ValueError(f"expected joint values with last dimension {self.joints}, got shape {q.shape}")
+        flat = [v.reshape(-1, self.joints) * DEG for v in (q, qd, qdd)]
+        S, nv = flat[0].shape[0], self.model.nv
+        X = np.tile(self._x0, (S, 1))
+        one, iq = self._one, self._iq
+        X[:, iq[one]] = flat[0][:, one]
+        X[:, iq[~one]], X[:, iq[~one] + 1] = np.cos(flat[0][:, ~one]), np.sin(flat[0][:, ~one])
+        V, A = np.zeros((S, nv)), np.zeros((S, nv))
+        V[:, self._iv], A[:, self._iv] = flat[1], flat[2]
+        return q.shape[:-1], X, V, A
+
+    def torques(self, q, qd, qdd) -> np.ndarray:
+        """τ (..., N) N m of joint values (..., N) in deg, deg/s and deg/s²; they broadcast."""
+        shape, X, V, A = self._inputs(q, qd, qdd)
+        rnea, model, data = self._pin.rnea, self.model, self.data
+        tau = np.array([rnea(model, data, x, v, a) for x, v, a in zip(X, V, A)])   # one C++ call per sample
+        return tau[:, self._iv].reshape(shape + (self.joints,))
+
+    def derivatives(self, q, qd, qdd):
+        """τ and its derivatives dτ/dq, dτ/dq̇, dτ/dq̈ (..., N, N), in N m per degree (per deg/s, deg/s²)."""
+        shape, X, V, A = self._inputs(q, qd, qdd)
+        pin, model, data = self._pin, self.model, self.data
+        S, iv, N = X.shape[0], self._iv, self.joints
+        tau = np.empty((S, N))
+        out = np.empty((3, S, N, N))
+        for k in range(S):                          # one C++ call per sample
+            tau[k] = pin.rnea(model, data, X[k], V[k], A[k])[iv]
+            dq, dv, M = pin.computeRNEADerivatives(model, data, X[k], V[k], A[k])
+            out[0, k], out[1, k] = dq[np.ix_(iv, iv)], dv[np.ix_(iv, iv)]
+            out[2, k] = M[np.ix_(iv, iv)]
+        # Pinocchio fills the upper triangle of the mass matrix only.
+        upper = np.triu(out[2])
+        out[2] = upper + np.swapaxes(np.triu(out[2], 1), -1, -2)
+        out *= DEG
+        return (tau.reshape(shape + (N,)),) + tuple(d.reshape(shape + (N, N)) for d in out)
+
+    def static(self, q) -> np.ndarray:
+        """The torques that hold configurations q (..., N), deg, still against gravity: N m."""
+        q = np.asarray(q, float)
+        return self.torques(q, np.zeros_like(q), np.zeros_like(q))
+
+
+def from_environment(robot, arm=None) -> ArmDynamics:
+    """The dynamics of an environment's ``[robot]`` (a URDF arm with inertias).
+
+    Parameters
+    ----------
+    robot : alcpso.schema.Robot
+        The section; ``model`` must be ``"urdf"``.
+    arm : URDFArm, optional
+        The arm already built from it.
+
+    Returns
+    -------
+    ArmDynamics
+    """
+    from .robot import URDFArm
+
+    if robot is None or robot.model != "urdf":
+        what = "a joint-space task" if robot is None else f"a {robot.model} arm"
+        raise InputError(f"torques need a [robot] with inertias (model = \"urdf\"); {what} has none")
+    arm = arm if arm is not None else URDFArm.from_environment(robot)
+    return ArmDynamics(arm, robot.gravity_m_s2, robot.payload_kg, robot.payload_com_mm)
+
+
+def has_inertias(robot) -> bool:
+    """Whether ``robot`` (a schema Robot or None) can give torques: a URDF arm whose chain has masses."""
+    if robot is None or robot.model != "urdf":
+        return False
+    try:
+        from_environment(robot)
+    except InputError:
+        return False
+    return True
