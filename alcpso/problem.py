@@ -31,6 +31,7 @@ class Evaluation:
     g: np.ndarray              # (P, 3N + 1), feasible where g <= 0
     total_time: np.ndarray     # (P,)
     jerk_integral: np.ndarray  # (P,)
+    energy: np.ndarray | None = None   # (P,) integral of the summed squared torques, N² m² s (with dynamics)
 
     @property
     def max_violation(self) -> np.ndarray:
@@ -56,6 +57,8 @@ class TimeJerkProblem:
     limits: Limits
     alpha: float
     k_t: float
+    dynamics: object | None = None   # alcpso.dynamics.ArmDynamics: torque limits and energy need it
+    k_e: float = 0.0                 # weight of the energy integral in the objective
     _bounds: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
@@ -77,6 +80,18 @@ class TimeJerkProblem:
                             self.limits.jerk_deg_s3])
         b.setflags(write=False)
         object.__setattr__(self, "_bounds", b)
+        if not (np.isfinite(self.k_e) and 0.0 <= self.k_e <= MAX_MAGNITUDE):
+            raise InputError(f"k_e must be a number in [0, {MAX_MAGNITUDE:g}], got {self.k_e!r}")
+        torque = self.limits.torque_nm
+        if (torque is not None or self.k_e > 0) and self.dynamics is None:
+            raise InputError("torque_nm and k_e need the robot's dynamics (a URDF arm with inertias)")
+        if torque is not None and len(torque) != w.shape[0]:
+            raise InputError(f"torque_nm has {len(torque)} values, waypoints have {w.shape[0]} joints")
+
+    @property
+    def torque_limited(self) -> bool:
+        """Whether the torques are a constraint family of this problem."""
+        return self.limits.torque_nm is not None
 
     @classmethod
     def from_environment(cls, env: Environment, k_t: float | None = None,
@@ -84,8 +99,13 @@ class TimeJerkProblem:
         """The problem of an environment; K_T defaults to the first weighting of [objective] k_t."""
         from .ik import plan_points  # here, so that `import alcpso` does not load scipy
 
+        dyn = None
+        if env.limits.torque_nm is not None or env.objective.k_e > 0:
+            from .dynamics import from_environment as dynamics_of
+
+            dyn = dynamics_of(env.robot)
         return cls(plan_points(env), env.limits, env.objective.alpha if alpha is None else alpha,
-                   env.objective.k_t[0] if k_t is None else k_t)
+                   env.objective.k_t[0] if k_t is None else k_t, dyn, env.objective.k_e)
 
     @property
     def joints(self) -> int:
@@ -99,11 +119,13 @@ class TimeJerkProblem:
     @property
     def constraint_names(self) -> list[str]:
         kinds = ("velocity", "acceleration", "jerk")
-        return [f"{kind}[q{j + 1}]" for kind in kinds for j in range(self.joints)] + ["total_time"]
+        torque = [f"torque[q{j + 1}]" for j in range(self.joints)] if self.torque_limited else []
+        return [f"{kind}[q{j + 1}]" for kind in kinds for j in range(self.joints)] + ["total_time"] + torque
 
     @property
     def constraint_units(self) -> list[str]:
-        return ["deg/s"] * self.joints + ["deg/s^2"] * self.joints + ["deg/s^3"] * self.joints + ["s"]
+        torque = ["N m"] * self.joints if self.torque_limited else []
+        return ["deg/s"] * self.joints + ["deg/s^2"] * self.joints + ["deg/s^3"] * self.joints + ["s"] + torque
 
     def uniform_start(self) -> np.ndarray:
         """h_i = T_m / n, the paper's initial trajectory (Table 2, "Initial")."""
@@ -160,8 +182,9 @@ class TimeJerkProblem:
         if rows >= P:
             return self._evaluate(H)
         parts = [self._evaluate(H[i:i + rows]) for i in range(0, P, rows)]
-        return Evaluation(*(np.concatenate([getattr(e, name) for e in parts])
-                            for name in ("objective", "g", "total_time", "jerk_integral")))
+        return Evaluation(*(None if getattr(parts[0], name) is None else
+                            np.concatenate([getattr(e, name) for e in parts])
+                            for name in ("objective", "g", "total_time", "jerk_integral", "energy")))
 
     def block_rows(self, P: int) -> int:
         """Rows per block of ``evaluate`` for a batch of P: balanced blocks of at most BLOCK_ELEMENTS."""
@@ -174,13 +197,21 @@ class TimeJerkProblem:
         v_max, a_max, j_max, jerk_int = k.extrema()
         objective = self.k_t * self.joints * total + self.alpha * (1.0 - self.k_t) * jerk_int
         N = self.joints
-        g = np.empty((H.shape[0], 3 * N + 1))
+        g = np.empty((H.shape[0], 3 * N + 1 + (N if self.torque_limited else 0)))
         g[:, :N] = v_max
         g[:, N:2 * N] = a_max
         g[:, 2 * N:3 * N] = j_max
         g[:, :3 * N] -= self._bounds
-        g[:, -1] = total - self.limits.total_time_s
-        return Evaluation(objective, g, total, jerk_int)
+        g[:, 3 * N] = total - self.limits.total_time_s
+        energy = None
+        if self.dynamics is not None:
+            from . import torques
+
+            tau, energy, _, _ = torques.sample(self.dynamics, k, H, self.waypoints[:, -1])
+            objective = objective + self.k_e * energy
+            if self.torque_limited:
+                g[:, 3 * N + 1:] = np.abs(tau).max(axis=(1, 2)) - np.asarray(self.limits.torque_nm)
+        return Evaluation(objective, g, total, jerk_int, energy)
 
     def smooth(self, H, jacobian: bool = False) -> Smooth:
         """The objective and every constraint as smooth pieces, for SQP; exact Jacobians on request.
@@ -240,6 +271,16 @@ class TimeJerkProblem:
         c.append((1.0 - total / lim.total_time_s)[:, None])
         kj = self.alpha * (1.0 - self.k_t)
         f = self.k_t * self.joints * total + kj * (dM * dM / h).sum(axis=(1, 2))
+        if self.dynamics is not None:
+            from . import torques
+
+            tangents = (dqk.transpose(3, 2, 1, 0), dMk.transpose(3, 2, 1, 0)) if jacobian else None
+            tau, energy, dtau, denergy = torques.sample(self.dynamics, k, H, self.waypoints[:, -1], tangents)
+            f = f + self.k_e * energy
+            if self.torque_limited:
+                T = torques.MARGIN * np.asarray(lim.torque_nm)
+                xt = (tau / T).reshape(P, -1)
+                c.append(1.0 - xt * xt)
         c = np.concatenate(c, axis=1)
         if not jacobian:
             return Smooth(f, c)
@@ -265,6 +306,10 @@ class TimeJerkProblem:
         dc.append(np.full((P, 1, n), -1.0 / lim.total_time_s))
         djerk_int = (2.0 * dM[..., None] * ddM / hh - ((dM * dM) / (h * h))[..., None] * e).sum(axis=(1, 2))
         df = self.k_t * self.joints + kj * djerk_int
+        if self.dynamics is not None:
+            df = df + self.k_e * denergy
+            if self.torque_limited:
+                dc.append(-2.0 * xt[..., None] * (dtau / T[:, None]).reshape(P, -1, n))
         return Smooth(f, c, df, np.concatenate(dc, axis=1))
 
     def trajectory(self, h):

@@ -16,7 +16,7 @@ LAYERS = (
     ("base", ("errors", "resources", "files")),
     ("schema", ("schema",)),
     ("models", ("spline", "trajectory", "robot", "dynamics", "paths", "samples")),
-    ("task", ("environment", "ik", "accuracy", "problem", "paper", "problems")),
+    ("task", ("environment", "ik", "accuracy", "problem", "torques", "paper", "problems")),
     ("solvers", ("solvers",)),
     ("services", ("pareto", "study", "controllers", "peers", "recording", "rerun_private", "report")),
     ("interface", ("cli", "reproduce")),
