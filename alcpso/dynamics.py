@@ -146,12 +146,22 @@ def from_environment(robot, arm=None) -> ArmDynamics:
     return ArmDynamics(arm, robot.gravity_m_s2, robot.payload_kg, robot.payload_com_mm)
 
 
-def has_inertias(robot) -> bool:
-    """Whether ``robot`` (a schema Robot or None) can give torques: a URDF arm whose chain has masses."""
+def maybe(robot, known=None):
+    """The dynamics of ``robot`` when it has them (a URDF arm whose chain has masses), else None.
+
+    ``known``, when given (a problem's own dynamics), is returned as it is. What the outputs use to add
+    torques where there are any, without asking which kind of arm they hold.
+    """
+    if known is not None:
+        return known
     if robot is None or robot.model != "urdf":
-        return False
+        return None
     try:
-        from_environment(robot)
+        return from_environment(robot)
     except InputError:
-        return False
-    return True
+        return None
+
+
+def along(dynamics, samples) -> np.ndarray:
+    """τ (samples, N) N m of a sampled trajectory (``Trajectory.sample``'s dict, degrees)."""
+    return dynamics.torques(samples["position"], samples["velocity"], samples["acceleration"])

@@ -57,7 +57,7 @@ class LimitCheck:
     @property
     def worst(self) -> str:
         """The limit closest to (or furthest over) its bound, e.g. ``jerk[q2]``."""
-        kind = max(KINDS, key=lambda k: self.ratio[k].max())
+        kind = max(self.ratio, key=lambda k: self.ratio[k].max())
         return f"{kind}[q{int(np.argmax(self.ratio[kind])) + 1}]"
 
     def exceeded(self, tolerance: float = 0.0) -> bool:
@@ -65,7 +65,7 @@ class LimitCheck:
 
 
 def check_samples(t, samples, limits: Limits) -> LimitCheck:
-    """Peaks of sampled |v|, |a|, |jerk| against the limits.
+    """Peaks of sampled |v|, |a|, |jerk| (and |torque|, when sampled and limited) against the limits.
 
     The jerk peak is the larger of the sampled jerk and the acceleration's change between consecutive
     samples over their spacing: the jerk a controller running at this rate sees, which also catches a
@@ -105,7 +105,11 @@ def check_samples(t, samples, limits: Limits) -> LimitCheck:
     peak = {"velocity": np.abs(np.asarray(samples["velocity"], float)).max(axis=0),
             "acceleration": np.abs(a).max(axis=0), "jerk": jerk}
     rate = float(1.0 / np.median(dt)) if len(t) > 1 else float("inf")
-    return LimitCheck(rate, len(t), peak, {k: peak[k] / lim[k] for k in KINDS})
+    ratio = {k: peak[k] / lim[k] for k in KINDS}
+    if "torque" in samples and getattr(limits, "torque_nm", None) is not None:
+        peak["torque"] = np.abs(np.asarray(samples["torque"], float)).max(axis=0)
+        ratio["torque"] = peak["torque"] / np.asarray(limits.torque_nm, float)
+    return LimitCheck(rate, len(t), peak, ratio)
 
 
 def check_trajectory(trajectory, limits: Limits, rate_hz: float = 1000.0) -> LimitCheck:
@@ -142,10 +146,12 @@ def check_trajectory(trajectory, limits: Limits, rate_hz: float = 1000.0) -> Lim
 CSV_NAMES = (("q", "position"), ("v", "velocity"), ("a", "acceleration"), ("jerk", "jerk"))
 
 
-def write_csv(target, trajectory, rate_hz: float) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+def write_csv(target, trajectory, rate_hz: float, dynamics=None) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """The trajectory sampled at ``rate_hz``, written whole: columns t, q1, v1, a1, jerk1, q2, ...
 
-    Returns the samples written, so a caller can check them against the limits.
+    With ``dynamics`` (an :class:`alcpso.dynamics.ArmDynamics`), the joint torques follow as tau1 ..
+    tauN (N m), and the samples returned hold them as ``torque``. Returns the samples written, so a
+    caller can check them against the limits.
     """
     t, samples = trajectory.sample(rate_hz)
     joints = samples["position"].shape[1]
@@ -153,6 +159,12 @@ def write_csv(target, trajectory, rate_hz: float) -> tuple[np.ndarray, dict[str,
     for j in range(joints):
         for name, key in CSV_NAMES:
             columns[f"{name}{j + 1}"] = samples[key][:, j]
+    if dynamics is not None:
+        from .dynamics import along
+
+        samples = {**samples, "torque": along(dynamics, samples)}
+        for j in range(joints):
+            columns[f"tau{j + 1}"] = samples["torque"][:, j]
     data = np.column_stack(list(columns.values()))
     with atomic_path(target) as tmp:
         np.savetxt(tmp, data, delimiter=",", header=",".join(columns), comments="", fmt="%.12g")

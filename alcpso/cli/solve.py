@@ -42,15 +42,48 @@ def check_samples(problem, rate_hz: float) -> None:
                          f"{1 + 4 * problem.joints} values, too many to hold in memory; use --rate <= {most:.3g}")
 
 
-def write_csv(out, trajectory, rate_hz: float, limits):
+def write_csv(out, trajectory, rate_hz: float, limits, dynamics=None):
     """Write the controller's file and check every sample written against every limit."""
     from ..samples import check_samples, write_csv
 
-    t, samples = write_csv(out, trajectory, rate_hz)
+    t, samples = write_csv(out, trajectory, rate_hz, dynamics)
     return check_samples(t, samples, limits)
 
 
+def peak_torques(dynamics, trajectory):
+    """Peak |τ| per joint over the trajectory sampled at 1 kHz, N m."""
+    import numpy as np
+
+    from ..dynamics import along
+
+    return np.abs(along(dynamics, trajectory.sample(1000.0)[1])).max(axis=0)
+
+
+def _static_check(prob) -> None:
+    """A torque limit below the torque that holds a plan point still cannot be met by any timing."""
+    import numpy as np
+
+    need = np.abs(prob.dynamics.static(prob.waypoints.T))            # (plan points, N)
+    over = need > np.asarray(prob.limits.torque_nm)
+    if over.any():
+        k, j = np.argwhere(over)[0]
+        raise Infeasible(f"no feasible point: holding plan point {k + 1} still against gravity takes "
+                         f"{need[k, j]:.4g} N m at joint {j + 1}, above its torque_nm {prob.limits.torque_nm[j]:g}")
+
+
+class Infeasible(Exception):
+    """A task that no timing can satisfy, known before solving."""
+
+
 def run(args) -> int:
+    try:
+        return _run(args)
+    except Infeasible as e:
+        print(f"alcpso: {e}", file=sys.stderr)
+        return EXIT_INFEASIBLE
+
+
+def _run(args) -> int:
     from ..environment import check_seed
     from ..files import STDOUT, target
     from ..solvers import solve
@@ -73,11 +106,16 @@ def run(args) -> int:
     if outputs:
         check_samples(prob, rate)
     report = sys.stderr if STDOUT in (args.csv, args.rrd) else sys.stdout
+    from ..dynamics import maybe
+
+    dyn = maybe(env.robot, prob.dynamics)           # torques in every output, when the arm has inertias
+    if prob.torque_limited:
+        _static_check(prob)
     with heartbeat(f"solve ({args.method or 'default'})"):
         result = solve(prob, args.method, env, seed=args.seed)
     csv_check = None
     if args.csv is not None:
-        csv_check = write_csv(args.csv, prob.trajectory(result.h), rate, env.limits)
+        csv_check = write_csv(args.csv, prob.trajectory(result.h), rate, env.limits, dyn)
     if args.rrd is not None:          # rerun is imported only here
         from ..recording import record_result
 
@@ -91,6 +129,8 @@ def run(args) -> int:
         out = {("kt" if k == "k_t" else k): v for k, v in result.record().items() if k != "message"}
         if deviation is not None:
             out["path_deviation_mm"] = deviation.summary()
+        if dyn is not None:
+            out["peak_torque_nm"] = peak_torques(dyn, prob.trajectory(result.h)).tolist()
         if csv_check is not None:
             out["csv_check"] = {"samples": csv_check.samples, "rate_hz": rate,
                                 "worst": csv_check.worst, "worst_ratio": csv_check.worst_ratio}
@@ -103,6 +143,10 @@ def run(args) -> int:
         print(f"max violation {result.max_violation:.3g}, {result.nit} iterations, {result.nfev} evaluations, "
               f"{result.wall_s:.3f} s", file=report)
         print(result.message, file=report)
+        if dyn is not None:
+            peak = peak_torques(dyn, prob.trajectory(result.h))
+            print("peak torque " + ", ".join(f"{v:.4g}" for v in peak) + " N m (1 kHz samples)"
+                  + (f", energy {result.energy:.6g} N^2 m^2 s" if result.energy is not None else ""), file=report)
         if deviation is not None:
             print(f"path deviation max {deviation.max_mm:.4g} mm (t = {deviation.t_max_s:.4g} s, between plan "
                   f"points {deviation.between[0]} and {deviation.between[1]}), RMS {deviation.rms_mm:.4g} mm",

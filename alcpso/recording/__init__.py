@@ -11,6 +11,8 @@ Entity layout (j = 1..N):
     /{position,velocity,acceleration,jerk}/q{j}   Scalars over ``time`` (deg, deg/s, deg/s², deg/s³)
     /{velocity,acceleration,jerk}/limits/q{j}     Scalars (+limit, -limit) at t = 0 and t = duration
     /position/knots/q{j}                          Scalars at the knot times, drawn as points
+    /torque/q{j}, /torque/limits/q{j}             joint torques (N m) and their ± limits, for an arm
+                                                  with inertias
     /knots                                        TextLog at every knot time (virtual knots named so)
     /arm                                          static Transform3D: y mirrored, see below
     /arm/links      LineStrips2D over time: base, joints and tip as one polyline (mm)
@@ -73,7 +75,7 @@ def record(path: str | os.PathLike, trajectory: Trajectory, *, rate_hz: float,
            limits: Limits | None = None, arm: PlanarArm | None = None,
            path_xy: np.ndarray | None = None, plan_points_xy: np.ndarray | None = None,
            metadata: Mapping[str, Any] | None = None, name: str | None = None,
-           recording_id: str | None = None) -> Path:
+           recording_id: str | None = None, dynamics=None) -> Path:
     """Write ``trajectory`` sampled at ``rate_hz`` (end included) to an ``.rrd`` file.
 
     The file is written beside its destination and renamed into place (``alcpso.files``), so a reader
@@ -97,6 +99,8 @@ def record(path: str | os.PathLike, trajectory: Trajectory, *, rate_hz: float,
         Name -> value, shown as the ``/run`` text.
     name, recording_id : str, optional
         The recording's name in the viewer, and its id (default: derived from the content).
+    dynamics : alcpso.dynamics.ArmDynamics, optional
+        Adds the joint torques (``/torque``, N m), with their ± limits when ``limits`` has torque_nm.
 
     Returns
     -------
@@ -120,6 +124,8 @@ def record(path: str | os.PathLike, trajectory: Trajectory, *, rate_hz: float,
     t_ns = _sample_times_ns(trajectory, rate_hz)
     t = t_ns / 1e9                        # exactly the times the file stores, read back
     values = {q: trajectory(t, order) for order, q in enumerate(QUANTITIES)}
+    torque = None if dynamics is None else dynamics.torques(values["position"], values["velocity"],
+                                                            values["acceleration"])
     metadata = dict(metadata or {})
     if arm is not None and arm.joints != joints:
         raise ValueError(f"the arm has {arm.joints} joints, the trajectory {joints}")
@@ -143,7 +149,8 @@ def record(path: str | os.PathLike, trajectory: Trajectory, *, rate_hz: float,
             rec.set_log_time_enabled(False)
             rec.set_log_tick_enabled(False)
             blueprint = _blueprint(trajectory, joints, arm is not None,
-                                   bounds(trajectory, t, arm, path_xy, plan_points_xy), spatial=dim == 3)
+                                   bounds(trajectory, t, arm, path_xy, plan_points_xy), spatial=dim == 3,
+                                   torque=torque is not None)
             save_with_blueprint(rec, tmp, APPLICATION_ID, blueprint)
             rec.send_recording_name(name)
             index = [rr.TimeColumn(TIMELINE, duration=t_ns.astype("timedelta64[ns]"))]
@@ -154,8 +161,14 @@ def record(path: str | os.PathLike, trajectory: Trajectory, *, rate_hz: float,
                                                    widths=[2.0]), static=True, strict=True)
                     rec.send_columns(entity, index, rr.Scalars.columns(scalars=values[q][:, j]),
                                      strict=True)
+            if torque is not None:
+                for j in range(joints):
+                    entity = f"torque/q{j + 1}"
+                    rec.log(entity, rr.SeriesLines(colors=[_color(j)], names=[f"q{j + 1} [N m]"], widths=[2.0]),
+                            static=True, strict=True)
+                    rec.send_columns(entity, index, rr.Scalars.columns(scalars=torque[:, j]), strict=True)
             if limits is not None:
-                _log_limits(rr, rec, trajectory, joints, limits)
+                _log_limits(rr, rec, trajectory, joints, limits, torque is not None)
             _log_knots(rr, rec, trajectory, joints)
             if arm is not None:
                 log_arm(rr, rec, trajectory, arm, t, index, path_xy, plan_points_xy)
@@ -184,7 +197,7 @@ def record_solution(path: str | os.PathLike, problem: TimeJerkProblem, h, env: E
                  "h [s]": [float(x) for x in np.ravel(h)]}.items():
         meta.setdefault(k, v)
     return record(path, trajectory, rate_hz=rate_hz, limits=problem.limits, metadata=meta, name=name,
-                  **scene(problem, env))
+                  dynamics=_dynamics(problem, env), **scene(problem, env))
 
 
 def record_result(path: str | os.PathLike, problem: TimeJerkProblem, result: Result,
@@ -196,8 +209,17 @@ def record_result(path: str | os.PathLike, problem: TimeJerkProblem, result: Res
             "jerk integral": result.jerk_integral, "max violation": result.max_violation,
             "feasible": result.feasible, "h [s]": [float(v) for v in result.h],
             "iterations": result.nit, "evaluations": result.nfev, "message": result.message}
+    if result.energy is not None:
+        meta["energy [N^2 m^2 s]"] = result.energy
     return record(path, problem.trajectory(result.h), rate_hz=rate_hz, limits=problem.limits,
-                  metadata=meta, name=name, **scene(problem, env))
+                  metadata=meta, name=name, dynamics=_dynamics(problem, env), **scene(problem, env))
+
+
+def _dynamics(problem: TimeJerkProblem, env: Environment | None):
+    """The problem's dynamics, or the robot's when it has inertias: the torques a recording shows."""
+    from ..dynamics import maybe
+
+    return maybe(env.robot if env is not None else None, problem.dynamics)
 
 
 def content(path: str | os.PathLike) -> list[tuple]:
@@ -313,12 +335,14 @@ def _color(j: int, alpha: int = 255) -> tuple[int, int, int, int]:
     return (*_PALETTE[j % len(_PALETTE)], alpha)
 
 
-def _log_limits(rr, rec, trajectory, joints: int, limits: Limits) -> None:
+def _log_limits(rr, rec, trajectory, joints: int, limits: Limits, torque: bool = False) -> None:
     """± limit per joint as a two-sample series over the whole duration: a horizontal line."""
     ends = np.array([0, round(trajectory.duration * 1e9)], dtype=np.int64).astype("timedelta64[ns]")
     index = [rr.TimeColumn(TIMELINE, duration=ends)]
     bounds = {"velocity": limits.velocity_deg_s, "acceleration": limits.acceleration_deg_s2,
               "jerk": limits.jerk_deg_s3}
+    if torque and limits.torque_nm is not None:
+        bounds["torque"] = limits.torque_nm
     for q, values in bounds.items():
         for j in range(joints):
             entity = f"{q}/limits/q{j + 1}"
@@ -352,7 +376,7 @@ def _log_knots(rr, rec, trajectory, joints: int) -> None:
     rec.send_columns("knots", index, rr.TextLog.columns(text=text, level=["INFO"] * len(text)), strict=True)
 
 
-def _blueprint(trajectory, joints: int, has_arm: bool, bounds, spatial: bool = False):
+def _blueprint(trajectory, joints: int, has_arm: bool, bounds, spatial: bool = False, torque: bool = False):
     """The arm (with the run's text under it) beside the four time series; ids from names."""
     import rerun.blueprint as rrb
 
@@ -364,6 +388,9 @@ def _blueprint(trajectory, joints: int, has_arm: bool, bounds, spatial: bool = F
     series = [rrb.TimeSeriesView(origin=f"/{q}", name=f"{q} [{UNITS[q]}]", axis_x=margin,
                                  plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.RightTop))
               for q in QUANTITIES]
+    if torque:
+        series.append(rrb.TimeSeriesView(origin="/torque", name="torque [N m]", axis_x=margin,
+                                         plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.RightTop)))
     text = rrb.Tabs(rrb.TextDocumentView(origin="/run", name="run"),
                     rrb.TextLogView(origin="/knots", name="knots"))
     if has_arm and spatial:

@@ -75,6 +75,8 @@ class Result:
         Convergence history.
     constraint_names : tuple of str
         Names of the entries of ``g``.
+    energy : float or None
+        The integral of the summed squared joint torques, N² m² s, when the problem has dynamics.
     """
 
     method: str
@@ -94,6 +96,7 @@ class Result:
     message: str
     history: History = field(default_factory=History)
     constraint_names: tuple[str, ...] = ()
+    energy: float | None = None      # integral of the summed squared torques, N² m² s (with dynamics)
 
     @classmethod
     def at(cls, problem: TimeJerkProblem, h, *, method: str, nit: int, nfev: int, wall_s: float,
@@ -112,7 +115,8 @@ class Result:
                    jerk_integral=float(e.jerk_integral[0]), g=e.g[0].copy(), max_violation=mv,
                    feasible=feasible, nit=nit, nfev=nfev, wall_s=wall_s, seed=seed, k_t=problem.k_t,
                    alpha=problem.alpha, message=message, history=history or History(),
-                   constraint_names=tuple(problem.constraint_names))
+                   constraint_names=tuple(problem.constraint_names),
+                   energy=None if e.energy is None else float(e.energy[0]))
 
     @property
     def worst_constraint(self) -> str:
@@ -134,7 +138,8 @@ class Result:
                 "objective": float(self.objective), "total_time": float(self.total_time),
                 "jerk_integral": float(self.jerk_integral), "max_violation": float(self.max_violation),
                 "feasible": bool(self.feasible), "nit": int(self.nit), "nfev": int(self.nfev),
-                "wall_s": float(self.wall_s), "message": self.message}
+                "wall_s": float(self.wall_s), "message": self.message,
+                **({} if self.energy is None else {"energy": float(self.energy)})}
 
 
 def rank(feasible: bool, objective: float, max_violation: float) -> tuple[bool, float]:
