@@ -279,7 +279,7 @@ def toppra_path(plan_points_deg, bc_type: str = "not-a-knot"):
 
 
 def toppra_trajectory(plan_points_deg, limits: Limits, output: str = "spline", grid: int = 1000,
-                      bc_type: str = "not-a-knot"):
+                      bc_type: str = "not-a-knot", dynamics=None, torque_nm=None):
     """Time-optimal parameterisation (TOPP-RA) of the spline through the plan points, at rest at both ends.
 
     The velocity and acceleration limits of every joint are imposed at ``grid + 1`` equally spaced
@@ -302,6 +302,12 @@ def toppra_trajectory(plan_points_deg, limits: Limits, output: str = "spline", g
         Grid segments along the path (toppra's discretisation).
     bc_type : str
         End conditions of the path spline (scipy ``CubicSpline``).
+    dynamics : alcpso.dynamics.ArmDynamics, optional
+        With ``torque_nm``: toppra's ``JointTorqueConstraint`` as well, its inverse dynamics our RNEA
+        (the path is in degrees, so toppra hands it degrees; no dry friction), in the same
+        interpolation scheme, at the same gridpoints.
+    torque_nm : per-joint floats, optional
+        The torque limits, N m.
 
     Returns
     -------
@@ -337,6 +343,15 @@ def toppra_trajectory(plan_points_deg, limits: Limits, output: str = "spline", g
                    constraint.JointAccelerationConstraint(
                        np.stack([-lim["acceleration"], lim["acceleration"]], axis=1),
                        discretization_scheme=constraint.DiscretizationType.Interpolation)]
+    if (dynamics is None) != (torque_nm is None):
+        raise InputError("dynamics and torque_nm go together: give both for a torque constraint, or neither")
+    if torque_nm is not None:
+        tau = np.broadcast_to(np.asarray(torque_nm, float), (W.shape[0],))
+        if not np.all(np.isfinite(tau) & (tau > 0)):
+            raise InputError(f"torque_nm must be positive and finite, got {list(torque_nm)}")
+        constraints.append(constraint.JointTorqueConstraint(
+            dynamics.torques, np.stack([-tau, tau], axis=1), np.zeros(W.shape[0]),
+            discretization_scheme=constraint.DiscretizationType.Interpolation))
     instance = algo.TOPPRA(constraints, path, gridpoints=gridpoints, solver_wrapper="seidel",
                            parametrizer="ParametrizeSpline" if output == "spline" else "ParametrizeConstAccel")
     if output == "spline":

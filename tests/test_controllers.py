@@ -271,3 +271,30 @@ def test_toppra_path_parameter_ends_exactly_at_one():
     assert s[0] == 0.0 and s[-1] == 1.0 and tuple(path.path_interval) == (0.0, 1.0)
     traj = controllers.toppra_trajectory(PLANAR4_LINE, limits(4, 20.0, 40.0, 60.0), grid=100)
     np.testing.assert_allclose(traj(traj.plan_times), np.asarray(PLANAR4_LINE).T, atol=1e-9)
+
+
+@pytest.mark.slow  # the UR5 IK and 1 kHz RNEA: about 3.5 s
+def test_toppra_with_torque_limits_1khz_samples_within_them():
+    """toppra's JointTorqueConstraint with our RNEA on the suite's torque-limited UR5: the 1 kHz samples
+    stay within the limits up to toppra's own discretisation (it holds them at its gridpoints only;
+    measured: 1.0004 at a grid of 1000, 1.004 at 100), and the limits cost time."""
+    pytest.importorskip("pinocchio")
+    from alcpso import problems
+    from alcpso.dynamics import along
+    from alcpso.problem import TimeJerkProblem
+
+    env = problems.task("ur5_torque")
+    p = TimeJerkProblem.from_environment(env, k_t=1.0)
+    limit = np.asarray(env.limits.torque_nm)
+    free = controllers.toppra_trajectory(p.waypoints, env.limits, grid=100)
+    held = controllers.toppra_trajectory(p.waypoints, env.limits, grid=100, dynamics=p.dynamics,
+                                         torque_nm=env.limits.torque_nm)
+    ratio = {}
+    for name, traj in (("free", free), ("held", held)):
+        _, s = traj.sample(1000.0)
+        ratio[name] = (np.abs(along(p.dynamics, s)).max(axis=0) / limit).max()
+    assert ratio["free"] > 1.2                     # without the constraint the shoulder exceeds its limit
+    assert 0.99 <= ratio["held"] <= 1.01           # binding, overshoot between gridpoints at most 1 %
+    assert held.duration > free.duration
+    with pytest.raises(InputError, match="dynamics and torque_nm go together"):
+        controllers.toppra_trajectory(p.waypoints, env.limits, grid=100, torque_nm=env.limits.torque_nm)

@@ -220,3 +220,62 @@ def csv_line(path, limits) -> str:
         f"over by {100 * (check.worst_ratio - 1):.2g} %")
     return (f"{path}: {check.samples} samples at {check.rate_hz:.0f} Hz over {t[-1]:.3f} s; worst sample "
             f"{check.worst} at {check.worst_ratio:.6f} of its limit ({verdict})")
+
+
+def torque_note(env: Environment, dynamics) -> str | None:
+    """The one line that says why the torque comparison does not apply to this task, else None."""
+    if dynamics is None:
+        return (f"{env.source}: the arm has no inertias (a URDF arm with <inertial> data is needed), so the "
+                "torque comparison with toppra does not apply")
+    if env.limits.torque_nm is None:
+        return f"{env.source}: no [limits] torque_nm, so the torque comparison with toppra does not apply"
+    return None
+
+
+def torque_trajectories(ours: Mapping[str, object], plan_points_deg, env: Environment, dynamics,
+                        grid: int = 1000, log: Callable[[str], None] = print) -> dict[str, object]:
+    """Ours, toppra under velocity and acceleration limits, and toppra with its ``JointTorqueConstraint``
+    at the task's ``torque_nm`` as well; toppra's rows are left out (one line) when it is missing."""
+    out = dict(ours)
+    if not controllers.available()["toppra"]:
+        log(f"toppra is not installed, so its rows are left out: pip install \"alcpso[{controllers.EXTRA}]\"")
+        return out
+    out["toppra (v, a)"] = controllers.toppra_trajectory(plan_points_deg, env.limits, "spline", grid)
+    out["toppra (v, a, torque)"] = controllers.toppra_trajectory(
+        plan_points_deg, env.limits, "spline", grid, dynamics=dynamics, torque_nm=env.limits.torque_nm)
+    return out
+
+
+def torque_table(trajectories: Mapping[str, object], env: Environment, dynamics, rate_hz: float = 1000.0):
+    """A row per trajectory, every number from its samples at ``rate_hz``: total time, peak jerk, peak
+    torque (N m) and the largest |τ| over its limit with its joint, and the worst v, a and jerk ratios.
+
+    Examples
+    --------
+    >>> from alcpso import problems, TimeJerkProblem
+    >>> env = problems.task("ur5_torque")                               # doctest: +SKIP
+    >>> p = TimeJerkProblem.from_environment(env)                       # doctest: +SKIP
+    >>> torque_table({"initial": p.trajectory(p.uniform_start())}, env, p.dynamics, 100)  # doctest: +SKIP
+    """
+    import pandas as pd
+
+    from ..dynamics import along
+
+    limit = np.broadcast_to(np.asarray(env.limits.torque_nm, float), (dynamics.joints,))
+    rows = {}
+    for label, traj in trajectories.items():
+        check = check_trajectory(traj, env.limits, rate_hz)
+        _, s = traj.sample(rate_hz)
+        peak = np.abs(along(dynamics, s)).max(axis=0)
+        ratio = peak / limit
+        j = int(np.argmax(ratio))
+        row = {"total time (s)": traj.duration, "peak jerk (deg/s^3)": float(check.peak["jerk"].max()),
+               "max jerk/limit": float(check.ratio["jerk"].max()),
+               "max v/limit": float(check.ratio["velocity"].max()),
+               "max a/limit": float(check.ratio["acceleration"].max()),
+               "peak torque (N m)": float(peak.max()), "max torque/limit": float(ratio[j]),
+               "worst torque joint": f"q{j + 1}"}
+        for k, value in enumerate(peak):
+            row[f"peak |tau| q{k + 1} (N m)"] = float(value)
+        rows[label] = row
+    return pd.DataFrame.from_dict(rows, orient="index").rename_axis("trajectory")
