@@ -18,7 +18,8 @@ LAYERS = (
     ("models", ("spline", "trajectory", "robot", "dynamics", "paths", "samples")),
     ("task", ("environment", "ik", "accuracy", "problem", "torques", "paper", "problems")),
     ("solvers", ("solvers",)),
-    ("services", ("pareto", "study", "controllers", "peers", "recording", "rerun_private", "report")),
+    ("services", ("pareto", "study", "controllers", "peers", "recording", "rerun_private", "report",
+                  "simulation")),
     ("interface", ("cli", "reproduce")),
 )
 
