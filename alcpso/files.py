@@ -133,3 +133,104 @@ def write_text(path: str | os.PathLike | Target, text: str) -> Path:
     with atomic_path(path) as tmp:
         tmp.write_text(text, encoding="utf-8")
     return Path(path.path if isinstance(path, Target) else path)
+
+
+# ---------------------------------------------------------------------------------------------
+# inputs: regular files only, read with a cap; and one writer per output folder
+
+MAX_INPUT_BYTES = 16 * 2**20     # an environment or URDF file larger than this is refused before it is read
+LOCK = ".alcpso.lock"            # in an output folder: held (flock) by the run writing there
+
+
+def read_bytes(path: str | os.PathLike, what: str = "input file", cap: int = MAX_INPUT_BYTES) -> bytes:
+    """The bytes of an input file that is a regular file of at most ``cap`` bytes, else InputError.
+
+    A device (``/dev/zero``) would be read until memory runs out and a FIFO would block until a
+    writer comes, so anything but a regular file is refused before it is opened for reading (and
+    again after, in case it was swapped meanwhile). ``what`` names the file in the messages.
+    """
+    text = os.fspath(path)
+    try:
+        st = os.stat(text)
+    except FileNotFoundError:
+        raise InputError(f"{what} not found: {text}") from None
+    except NotADirectoryError:
+        raise InputError(f"{what} not found: {text} (a part of the path is a file, not a folder)") from None
+    except OSError as e:
+        raise InputError(f"{what} cannot be read ({e.strerror}): {text}") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise InputError(f"{what} is a directory: {text}")
+    if not stat.S_ISREG(st.st_mode):
+        raise InputError(f"{what} {text}: not a regular file (a device, FIFO or socket); give a file")
+    if st.st_size > cap:
+        raise InputError(f"{what} {text}: {st.st_size} bytes, more than the {cap} bytes an input file may have")
+    try:
+        fd = os.open(text, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    except PermissionError:
+        raise InputError(f"{what} cannot be read (permission denied): {text}") from None
+    except OSError as e:
+        raise InputError(f"{what} cannot be read ({e.strerror}): {text}") from None
+    with os.fdopen(fd, "rb") as f:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise InputError(f"{what} {text}: not a regular file (a device, FIFO or socket); give a file")
+        data = f.read(cap + 1)
+    if len(data) > cap:
+        raise InputError(f"{what} {text}: more than the {cap} bytes an input file may have")
+    return data
+
+
+@contextlib.contextmanager
+def folder_lock(folder: str | os.PathLike, what: str = "out", command: str = "alcpso") -> Iterator[Path]:
+    """Hold ``folder/.alcpso.lock`` for the block: a second writer into the folder refuses at once.
+
+    Two runs writing one folder would each write the files from their own rows or list, and the last
+    one to finish would silently drop the other's work; so the second is refused with one line naming
+    the folder (InputError naming ``what``). The lock is the kernel's (``flock``), so a run killed
+    outright releases it; the file stays, empty, and is ours. The folder must exist.
+    """
+    import fcntl
+
+    folder = Path(folder)
+    path = folder / LOCK
+    try:
+        st = os.lstat(path)
+    except FileNotFoundError:
+        st = None
+    if st is not None and not stat.S_ISREG(st.st_mode):
+        raise InputError(f"{what} {folder}: {LOCK} is not a plain file (a symlink?); move it away")
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0),
+                     0o644)
+    except OSError as e:
+        raise InputError(f"{what} {folder}: cannot make the lock file {LOCK} ({e.strerror})") from None
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise InputError(f"{what} {folder}: another {command} run is writing into this folder (it holds "
+                             f"{LOCK}); wait for it to finish or choose another folder") from None
+        yield folder
+    finally:
+        os.close(fd)                  # releases the lock
+
+
+def own_file(folder: Path, name: str, what: str = "out", owner: str = "alcpso") -> Path:
+    """``folder/name``, refused unless it is absent or a plain file of its own (not a symlink, not hard-linked).
+
+    A folder output is replaced by renaming, never written through, so a symlink there (which would
+    lead the write outside the folder) or a file with other names is refused (InputError naming ``what``).
+    """
+    path = Path(folder) / name
+    try:
+        st = os.lstat(path)
+    except FileNotFoundError:
+        return path
+    except NotADirectoryError:
+        raise InputError(f"{what} {folder}: exists and is not a folder") from None
+    if stat.S_ISLNK(st.st_mode):
+        raise InputError(f"{what} {folder}: {name} is a symlink; {owner} writes only plain files of its own "
+                         "there (move the link away or choose another folder)")
+    if not stat.S_ISREG(st.st_mode) or st.st_nlink > 1:
+        raise InputError(f"{what} {folder}: {name} is not a plain file of its own (a folder, device or hard "
+                         "link); move it away or choose another folder")
+    return path

@@ -148,21 +148,18 @@ def from_dict(raw: dict[str, Any], defaults: dict[str, Any] | None = None, sourc
 
 
 def _read(path: FilePath) -> dict[str, Any]:
+    """The TOML of a regular file of at most MAX_INPUT_BYTES (a device or FIFO is refused, not read);
+    a UTF-8 byte order mark, which some editors write, is dropped."""
+    from ..files import read_bytes
+
+    data = read_bytes(path, "environment file")
     try:
-        with open(path, "rb") as f:
-            return tomllib.load(f)
-    except FileNotFoundError:
-        raise InputError(f"environment file not found: {path}") from None
-    except IsADirectoryError:
-        raise InputError(f"environment file is a directory: {path}") from None
+        text = data.decode("utf-8").removeprefix("\ufeff")
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise InputError(f"{path}: TOML syntax error: {e}") from None
     except UnicodeDecodeError as e:
         raise InputError(f"{path}: not UTF-8 text (byte {e.start}); an environment file is TOML") from None
-    except PermissionError:
-        raise InputError(f"environment file cannot be read (permission denied): {path}") from None
-    except OSError as e:
-        raise InputError(f"environment file cannot be read ({e.strerror}): {path}") from None
 
 
 def _build(where: str, section: str, table: dict[str, Any], cls: type):

@@ -15,11 +15,12 @@ Entities: ``/arm/visuals/{link}`` (the link's placement over time) and ``/arm/vi
 from __future__ import annotations
 
 import warnings
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from ..robot import read_urdf
 
 DEFAULT_COLOR = (170, 170, 170, 255)
 MESH_SUFFIXES = (".stl", ".obj", ".glb", ".gltf")
@@ -106,7 +107,7 @@ def urdf_visuals(path, links) -> list[Visual]:
     ('cylinder', (0.075, 0.06))
     """
     path = Path(path)
-    root = ET.parse(path).getroot()
+    root = read_urdf(path).root
     named = {m.get("name"): _color(m, {}) for m in root.findall("material") if m.find("color") is not None}
     wanted = set(links)
     out = []
@@ -176,7 +177,7 @@ def _shape(rr, v: Visual):
 
 def _chain_links(arm) -> list[str]:
     """Every link of the file from the base link to the tip link: their visuals move with the chain."""
-    root = ET.parse(arm.path).getroot()
+    root = read_urdf(arm.path).root
     parent_of = {j.find("child").get("link"): j.find("parent").get("link") for j in root.findall("joint")}
     links, link = [arm.tip_link], arm.tip_link
     while link != arm.base_link and link in parent_of:
