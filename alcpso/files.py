@@ -234,3 +234,85 @@ def own_file(folder: Path, name: str, what: str = "out", owner: str = "alcpso") 
         raise InputError(f"{what} {folder}: {name} is not a plain file of its own (a folder, device or hard "
                          "link); move it away or choose another folder")
     return path
+
+
+def available_memory() -> int:
+    """Bytes the machine can give now (Linux's MemAvailable; elsewhere the free physical pages)."""
+    try:
+        with open("/proc/meminfo", "rb") as f:
+            for line in f.read(65536).splitlines():
+                if line.startswith(b"MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (AttributeError, ValueError, OSError):
+        return 2**63
+
+
+def check_count(count: int, name: str, bytes_each: int, cap: int, what: str = "items") -> int:
+    """``count`` if at most ``cap`` and its ``bytes_each`` bytes apiece fit in half the available memory.
+
+    Raises InputError naming ``name`` before any work (or allocation) is spent on a count that
+    would exhaust the machine.
+    """
+    if count > cap:
+        raise InputError(f"{name}: {count} {what} is more than the {cap} allowed")
+    need, have = count * bytes_each, available_memory() // 2
+    if need > have:
+        raise InputError(f"{name}: {count} {what} would need about {need / 2**30:.3g} GiB of memory, more than "
+                         f"the {have / 2**30:.3g} GiB at hand")
+    return count
+
+
+OWNED = ".alcpso-owned.json"     # in an output folder: the files alcpso wrote there, with their SHA-256
+
+
+def _digest(path: Path) -> str:
+    import hashlib
+
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def _ledger(folder: Path) -> dict[str, str]:
+    import json
+
+    if not os.path.lexists(folder / OWNED):
+        return {}
+    try:
+        data = json.loads(read_bytes(folder / OWNED, "ledger", 1 << 20))
+        return {str(k): str(v) for k, v in data["files"].items()}
+    except (InputError, ValueError, KeyError, TypeError, AttributeError):
+        return {}                      # unreadable: nothing is known to be ours, so nothing is replaced
+
+
+def check_ours(folder: str | os.PathLike, name: str, what: str = "out", command: str = "alcpso") -> Path:
+    """``folder/name`` may be replaced: absent, or a plain file that ``command`` wrote and nobody changed.
+
+    The folder's ledger (OWNED) holds the SHA-256 of every file written there by ``record_ours``; a file
+    that is not listed, or whose bytes differ (a user's own, or one a user edited), is refused with an
+    InputError naming ``what``, and so is a symlink or hard link (see ``own_file``).
+    """
+    folder = Path(folder)
+    path = own_file(folder, name, what, command)
+    if path.exists() and _ledger(folder).get(name) != _digest(path):
+        raise InputError(f"{what} {folder}: {name} is not a file that {command} wrote (or it was edited since); "
+                         "move it away or choose another folder (a run never replaces a file it did not write)")
+    return path
+
+
+def record_ours(folder: str | os.PathLike, name: str) -> None:
+    """Add ``folder/name``, just written, to the folder's ledger, so that the next run may replace it."""
+    import json
+
+    folder = Path(folder)
+    own_file(folder, OWNED, "ledger", "alcpso")        # never written through a symlink
+    ledger = _ledger(folder)
+    ledger[name] = _digest(folder / name)
+    write_text(folder / OWNED, json.dumps({"written_by": "alcpso", "files": dict(sorted(ledger.items()))},
+                                          indent=1) + "\n")

@@ -30,6 +30,7 @@ def build_parser() -> Parser:
 
 def main(argv: list[str] | None = None) -> int:
     """Run one command; its exit code (0 ok, 2 bad input, 3 infeasible, 130 interrupted)."""
+    args = None
     try:
         args = build_parser().parse_args(argv)
         return args.func(args)
@@ -42,8 +43,8 @@ def main(argv: list[str] | None = None) -> int:
         print("alcpso: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     except MemoryError:
-        print("alcpso: error: out of memory (a smaller --rate, fewer plan points or particles would fit)",
-              file=sys.stderr)
+        print(f"alcpso: error: {getattr(args, 'command', None) or 'the command'} ran out of memory "
+              "(smaller inputs would fit: fewer plan points, particles, runs or samples)", file=sys.stderr)
         return EXIT_INPUT
     except OSError as e:                 # the file system refused a read or write that the checks allowed
         where = f": {e.filename}" if e.filename else ""

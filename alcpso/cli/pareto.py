@@ -37,16 +37,30 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
+    from ..environment import check_seed
+    from ..files import check_ours, folder_lock, record_ours
+
     env = environment(args)
-    out = target(Path(args.out) / "front.csv", "--out")      # checked before the front is computed
+    folder = Path(args.out)
+    out = target(folder / "front.csv", "--out")             # checked before the front is computed
     pareto.check_points(args.points, "--points")
     pareto.check_method(args.method, "--method")
+    if args.seed is not None:
+        check_seed(args.seed, "--seed")
     if args.workers is not None and args.workers < 1:
         raise InputError(f"--workers must be at least 1, got {args.workers}")
-    with processes(args.workers) as pmap:
-        df = pareto.front(env, points=args.points, method=args.method, map=pmap, seed=args.seed)
+    check_ours(folder, "front.csv", "--out", "alcpso pareto")   # a user's own front.csv is never replaced
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise InputError(f"--out {folder}: cannot create the folder ({e.strerror})") from None
+    with folder_lock(folder, "--out", "alcpso pareto"):
+        check_ours(folder, "front.csv", "--out", "alcpso pareto")   # again, now that it is ours to write
+        with processes(args.workers) as pmap:
+            df = pareto.front(env, points=args.points, method=args.method, map=pmap, seed=args.seed)
+        written = pareto.write_front(df, out.path)
+        record_ours(folder, "front.csv")
     front = pareto.nondominated(df)
-    written = pareto.write_front(df, out.path)
     if args.json:
         print(to_json({"front": str(written), "points": len(front), "computed": len(df),
                        "infeasible": int((~df["feasible"]).sum()), "minimum_time": df.attrs["t_min"],

@@ -45,11 +45,16 @@ def command(env_files: Sequence[str], methods: str, k_ts: str, seeds: int, out: 
     Every input is checked, every file loaded and the scheduler reached before the first run.
     """
     from .. import environment
+    from ..ik import plan_points
     from ..study import CSV, TABLE, study
 
     tasks = {}
     for f in env_files:
         env = environment.load(f)
+        try:
+            plan_points(env)              # each task's IK, before any run: a path out of reach is named now
+        except InputError as e:
+            raise InputError(f"--env {f}: {e}") from None
         name = Path(f).stem
         if name in tasks:
             raise InputError(f"--env {f}: another --env file has the stem {name!r} too (the problem column "

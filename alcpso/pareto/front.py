@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from ..environment import check_seed
 from ..errors import InputError
 from ..problem import TimeJerkProblem
 from ..schema import Environment
@@ -223,7 +224,25 @@ def _best(records: list[dict[str, Any]]) -> dict[str, Any]:
     return best
 
 
-def _solve(jobs, method: str, env: Environment, seed: int, map: Callable) -> list[dict[str, Any]]:
+PROGRESS_EVERY_S = 5.0     # a progress line of the solves at most this often
+
+
+def _each_noted(items, calls: int, points: int, say: Callable[[str], None] | None) -> list:
+    """``resolve``, with a line every PROGRESS_EVERY_S seconds saying how many solves are done."""
+    out, t0 = [], time.perf_counter()
+    last = t0
+    for r in items:
+        out.append(r.result() if hasattr(r, "result") else r)
+        now = time.perf_counter()
+        if say is not None and now - last >= PROGRESS_EVERY_S and len(out) < calls:
+            last = now
+            left = (now - t0) / len(out) * (calls - len(out))
+            say(f"pareto  {len(out)}/{calls} solves of {points} points, {now - t0:.0f} s, ~{left:.0f} s left")
+    return out
+
+
+def _solve(jobs, method: str, env: Environment, seed: int, map: Callable,
+           say: Callable[[str], None] | None = None) -> list[dict[str, Any]]:
     """The records of the points ``jobs`` ((problem, scheme, starts) each), in order.
 
     One map call per start (the starts of a point share the workers), the points with the most
@@ -234,9 +253,9 @@ def _solve(jobs, method: str, env: Environment, seed: int, map: Callable) -> lis
     calls = [(i, s) for i, (_, _, starts) in enumerate(jobs)
              for s in (starts if method == "sqp" else starts[:1])]
     calls.sort(key=lambda c: -len(jobs[c[0]][2]))
-    runs = resolve(map(point, [jobs[i][0] for i, _ in calls], [jobs[i][1] for i, _ in calls],
-                       [s for _, s in calls], [method] * len(calls), [env] * len(calls),
-                       [seed] * len(calls)))
+    runs = _each_noted(map(point, [jobs[i][0] for i, _ in calls], [jobs[i][1] for i, _ in calls],
+                           [s for _, s in calls], [method] * len(calls), [env] * len(calls),
+                           [seed] * len(calls)), len(calls), len(jobs), say)
     by_point: dict[int, list] = {}
     for (i, _), r in zip(calls, runs):
         by_point.setdefault(i, []).append(r)
@@ -293,7 +312,7 @@ def front(env: Environment, points: int = DEFAULT_POINTS, method: str = "sqp", m
     for s in schemes:
         if s not in SCHEMES:
             raise InputError(f"scheme {s!r} is not one of {', '.join(SCHEMES)}")
-    seed = env.seeds.default if seed is None else int(seed)
+    seed = env.seeds.default if seed is None else check_seed(seed, "seed")
     say = progress or (lambda line: print(line, file=sys.stderr, flush=True))
     if map is None:
         with processes() as pmap:
@@ -317,9 +336,9 @@ def front(env: Environment, points: int = DEFAULT_POINTS, method: str = "sqp", m
     for r, count in enumerate(epsilon_rounds(points) if "epsilon" in schemes else []):
         taus = tau_grid(base, count, h1, h0) if r == 0 else refine_taus(records + [a1, a0], count, t_min, t_m)
         jobs += [(limited(base, tau, 0.0), "epsilon", epsilon_starts(base, tau, h1, h0)) for tau in taus]
-        records += _solve(jobs, method, env, seed, map)          # round 0 with the weighted points
+        records += _solve(jobs, method, env, seed, map, say)     # round 0 with the weighted points
         jobs = []
-    records += _solve(jobs, method, env, seed, map)
+    records += _solve(jobs, method, env, seed, map, say)
     # The weighted points by K_T, then the epsilon points by τ, whatever round found them.
     records.sort(key=lambda r: (r["scheme"] != "weighted",
                                 r["k_t"] if r["scheme"] == "weighted" else r["tau"]))

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
+from ..files import check_count
 from ..problem import TimeJerkProblem
 from ..solvers.space import scale_range
 from .indicators import best_known_front, indicator_space, space_bounds
@@ -24,12 +25,19 @@ from .indicators import best_known_front, indicator_space, space_bounds
 REFINE_FROM = 8
 
 
+# More points per scheme are refused before any solve (each is an optimisation of its own, with its starts
+# and records held until the front is built: about POINT_BYTES apiece).
+MAX_POINTS = 100_000
+POINT_BYTES = 65536
+
+
 def check_points(points: int, name: str = "points") -> int:
-    """``points`` as an int, if it is a whole number >= 2; ``name`` is what a bad value is reported as."""
+    """``points`` as an int, if it is a whole number in [2, MAX_POINTS] that fits in memory; ``name`` is
+    what a bad value is reported as."""
     if isinstance(points, bool) or not isinstance(points, (int, np.integer)) or points <= 1:
         raise InputError(f"{name} must be a whole number >= 2 (the front spans the minimum time to T_m), "
                          f"got {points!r}")
-    return int(points)
+    return check_count(int(points), name, POINT_BYTES, MAX_POINTS, "points per scheme")
 
 
 def feasible_scale(problem: TimeJerkProblem, H) -> np.ndarray:

@@ -73,12 +73,14 @@ def executor(scheduler: Any, workers: int | None, name: str = "scheduler"):
 
     if scheduler == "local":
         n = max(1, int(workers) if workers is not None else _cores())
-        with distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                      dashboard_address=":0", silence_logs=logging.ERROR) as cluster, \
-                distributed.Client(cluster) as client:
+        with _workers_ignore_sigint():
+            cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                               dashboard_address=":0", silence_logs=logging.ERROR)
+        with _quiet_when_interrupted(), cluster, distributed.Client(cluster) as client:
             yield _dask_each(client), f"a LocalCluster of {n} worker process{'es' if n > 1 else ''}"
         return
     check_scheduler(scheduler, name)
+    _probe(scheduler, name)
     try:
         client = distributed.Client(scheduler, timeout=CONNECT_TIMEOUT_S)
     except (OSError, TimeoutError, ValueError) as e:
@@ -88,6 +90,70 @@ def executor(scheduler: Any, workers: int | None, name: str = "scheduler"):
     with client:
         n = len(client.scheduler_info().get("workers", {}))
         yield _dask_each(client), f"the Dask cluster at {scheduler} ({n} worker{'s' if n != 1 else ''} now)"
+
+
+@contextlib.contextmanager
+def _workers_ignore_sigint():
+    """Start worker processes with Ctrl-C ignored (they inherit it): the study's own process handles
+    it and closes the cluster, instead of every worker printing its KeyboardInterrupt traceback."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+@contextlib.contextmanager
+def _quiet_when_interrupted():
+    """On Ctrl-C, silence Dask's loggers while the cluster shuts down (lost heartbeats, closed comms:
+    dozens of lines of tracebacks about a shutdown the user asked for)."""
+    import logging
+
+    try:
+        yield
+    except (KeyboardInterrupt, SystemExit):
+        for name in ("distributed", "tornado", "asyncio"):
+            logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+        raise
+
+
+def _probe(address: str, name: str) -> None:
+    """Ask ``address`` who it is, all within CONNECT_TIMEOUT_S; raise InputError unless a Dask scheduler answers.
+
+    ``distributed.Client`` bounds the connect but not the handshake that follows it, so a listener
+    that accepts and stays silent (or an HTTP server) held it for minutes; and the garbage an HTTP
+    server sends back can read as a frame of any length.
+    """
+    import asyncio
+
+    import distributed.comm
+
+    async def identity():
+        comm = await distributed.comm.connect(address, timeout=CONNECT_TIMEOUT_S)
+        try:
+            await comm.write({"op": "identity", "reply": True})
+            return await comm.read()
+        finally:
+            comm.abort()
+
+    try:
+        answer = asyncio.run(asyncio.wait_for(identity(), CONNECT_TIMEOUT_S))
+    except TimeoutError:
+        raise InputError(f"{name} {address}: no Dask scheduler answered within {CONNECT_TIMEOUT_S:g} s") from None
+    except (OSError, ValueError) as e:
+        first = (str(e).splitlines() or [""])[0]
+        raise InputError(f"{name} {address}: no Dask scheduler answered within {CONNECT_TIMEOUT_S:g} s "
+                         f"({type(e).__name__}: {first})") from None
+    except Exception:  # noqa: BLE001 - whatever a stranger's bytes decode to (MemoryError too)
+        answer = None
+    if not (isinstance(answer, dict) and answer.get("type") == "Scheduler"):
+        raise InputError(f"{name} {address}: something answered, but not a Dask scheduler")
 
 
 def _dask_each(client):

@@ -17,11 +17,16 @@ from typing import Any
 
 from ..environment import check_k_t
 from ..errors import InputError
+from ..files import check_count
 from ..schema import Environment
 
 # A record's keys, in the order of the columns of robustness' frame.
 RECORD = ("method", "k_t", "seed", "objective", "total_time", "jerk_integral", "max_violation", "feasible",
           "nit", "nfev", "wall_s", "h")
+# A study of more runs is refused before its grid is built; each run holds about RUN_BYTES (its Job,
+# its row, a Dask task) while the study runs.
+MAX_RUNS = 1_000_000
+RUN_BYTES = 8192
 # What a check names each parameter by in its message (the CLI passes its flags instead).
 NAMES = {"tasks": "tasks", "methods": "methods", "k_ts": "k_ts", "seeds": "seeds", "alpha": "alpha",
          "scheduler": "scheduler", "out": "out", "resume": "resume=True"}
@@ -138,6 +143,9 @@ def grid(tasks: Mapping[str, Environment], methods: Sequence[str], k_ts: Sequenc
         raise InputError(f"{n['seeds']} must be at least 1, got {seeds}")
     if not count and not len(seeds):
         raise InputError(f"{n['seeds']} needs at least one seed")
+    total = len(tasks) * len(methods) * len(k_ts) * (int(seeds) if count else len(seeds))
+    check_count(total, f"{n['seeds']} {seeds if count else len(seeds)}", RUN_BYTES, MAX_RUNS,
+                "runs (tasks x methods x K_T x seeds)")
     jobs = []
     for name, env in tasks.items():
         a = float(env.objective.alpha if alpha is None else alpha)
@@ -190,3 +198,45 @@ def one_line(e: BaseException) -> str:
     """An exception as ``Type: message`` on one line, as a row's error column holds it."""
     text = " ".join(str(e).split())
     return f"{type(e).__name__}: {text}" if text else type(e).__name__
+
+
+def fingerprint(env: Environment) -> str:
+    """A hash of what a task's runs depend on: every resolved value of the environment (not the file's
+    name or where it lies) and the bytes of its URDF file, if any. ``resume`` keeps a row only when
+    its task's fingerprint is the same, so an edited file runs again.
+    """
+    import dataclasses
+    import hashlib
+
+    import numpy as np
+
+    h = hashlib.sha256()
+
+    def feed(v, top=False):
+        if dataclasses.is_dataclass(v) and not isinstance(v, type):
+            h.update(f"<{type(v).__name__}".encode())
+            for f in dataclasses.fields(v):
+                if top and f.name in ("file", "label", "overrides"):
+                    continue
+                h.update(f.name.encode() + b"=")
+                feed(getattr(v, f.name))
+            h.update(b">")
+        elif isinstance(v, np.ndarray):
+            h.update(f"<array {v.dtype.str} {v.shape}>".encode() + np.ascontiguousarray(v).tobytes())
+        elif isinstance(v, (list, tuple)):
+            h.update(b"[")
+            for x in v:
+                feed(x)
+                h.update(b",")
+            h.update(b"]")
+        elif isinstance(v, dict):
+            feed(sorted(v.items(), key=lambda kv: str(kv[0])))
+        else:
+            h.update(repr(v).encode() + b";")     # floats: repr round-trips, so equal repr is equal bits
+
+    feed(env, top=True)
+    if env.robot is not None and getattr(env.robot, "urdf", None):
+        from ..files import read_bytes
+
+        h.update(read_bytes(env.robot.urdf, "URDF file"))
+    return h.hexdigest()[:16]

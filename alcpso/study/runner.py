@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import math
 import sys
 import time
@@ -10,10 +11,12 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from ..errors import InputError
+from ..files import folder_lock
 from ..schema import Environment
 from . import table as _table
 from .executors import check_scheduler, executor
-from .jobs import RECORD, Job, execute, grid
+from .jobs import RECORD, Job, execute, fingerprint, grid
 from .jobs import names as _names
 
 # The table is rewritten at most this often (and after the last run): a write costs O(rows).
@@ -70,33 +73,45 @@ def study(tasks: Mapping[str, Environment], methods: Sequence[str], k_ts: Sequen
     runner = execute if runner is None else runner
     check_scheduler(scheduler, n["scheduler"])
     folder = _table.check_out(out, resume, n["out"], n["resume"])
-    rows: dict[tuple, dict] = {}
-    if folder is not None and resume and (folder / _table.TABLE).exists():
-        for r in _table.read_table(folder / _table.TABLE, n["resume"]).to_dict("records"):
-            rows[tuple(r[c] for c in _table.KEY)] = r
-    order = [j.key for j in jobs]
-    todo = [j for j in jobs if not (j.key in rows and rows[j.key]["error"] == "")]
-    # a scheduler that does not answer fails here, before any run; with nothing to run, none is asked
-    with executor(scheduler if todo else None, workers, n["scheduler"]) as (each, where):
-        kept = len(jobs) - len(todo)
-        say(f"study: {len(todo)} run{'s' if len(todo) != 1 else ''} on {where}"
-            + (f" ({kept} already in {folder / _table.TABLE})" if kept else ""))
-        if folder is not None:
-            folder.mkdir(parents=True, exist_ok=True)
-        t0, written = time.perf_counter(), -math.inf     # the first finished run is written at once
-        pending = False
-        try:
-            for done, row in enumerate(each(runner, [tasks[j.problem] for j in todo], todo), 1):
-                rows[tuple(row[c] for c in _table.KEY)] = row
-                pending = folder is not None
-                if pending and (time.perf_counter() - written >= WRITE_EVERY_S or done == len(todo)):
+    hashes = {name: fingerprint(env) for name, env in tasks.items()}
+    with contextlib.ExitStack() as stack:
+        if folder is not None:       # one study at a time per folder: a second one is refused, not merged
+            try:
+                folder.mkdir(parents=True, exist_ok=True)
+            except OSError as e:
+                raise InputError(f"{n['out']} {folder}: cannot create the folder ({e.strerror})") from None
+            stack.enter_context(folder_lock(folder, n["out"], "study"))
+            _table.check_out(out, resume, n["out"], n["resume"])   # again, now that no other study writes
+        rows: dict[tuple, dict] = {}
+        if folder is not None and resume and (folder / _table.TABLE).exists():
+            for r in _table.read_table(folder / _table.TABLE, n["resume"]).to_dict("records"):
+                rows[tuple(r[c] for c in _table.KEY)] = r
+        order = [j.key for j in jobs]
+        todo = [j for j in jobs if not (j.key in rows and rows[j.key]["error"] == ""
+                                        and rows[j.key]["task_hash"] == hashes[j.problem])]
+        changed = sum(1 for j in jobs if j.key in rows and rows[j.key]["error"] == ""
+                      and rows[j.key]["task_hash"] != hashes[j.problem])
+        # a scheduler that does not answer fails here, before any run; with nothing to run, none is asked
+        with executor(scheduler if todo else None, workers, n["scheduler"]) as (each, where):
+            kept = len(jobs) - len(todo)
+            say(f"study: {len(todo)} run{'s' if len(todo) != 1 else ''} on {where}"
+                + (f" ({kept} already in {folder / _table.TABLE})" if kept else "")
+                + (f" ({changed} again: their task file has changed since)" if changed else ""))
+            t0, written = time.perf_counter(), -math.inf     # the first finished run is written at once
+            pending = False
+            try:
+                for done, row in enumerate(each(runner, [tasks[j.problem] for j in todo], todo), 1):
+                    row["task_hash"] = hashes[row["problem"]]
+                    rows[tuple(row[c] for c in _table.KEY)] = row
+                    pending = folder is not None
+                    if pending and (time.perf_counter() - written >= WRITE_EVERY_S or done == len(todo)):
+                        _table.write(folder, _table.frame(rows, order))
+                        written, pending = time.perf_counter(), False
+                    _progress(say, row, done, len(todo), time.perf_counter() - t0, every)
+            finally:                                    # interrupted: what finished is kept
+                if pending:
                     _table.write(folder, _table.frame(rows, order))
-                    written, pending = time.perf_counter(), False
-                _progress(say, row, done, len(todo), time.perf_counter() - t0, every)
-        finally:                                    # interrupted: what finished is kept
-            if pending:
-                _table.write(folder, _table.frame(rows, order))
-    return _table.frame(rows, order)
+        return _table.frame(rows, order)
 
 
 def _progress(say, row, done: int, total: int, elapsed: float, every: int) -> None:

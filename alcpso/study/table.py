@@ -16,13 +16,15 @@ from .jobs import RECORD, one_line
 
 # The study table's columns (runs.parquet and runs.csv alike); KEY names a run (``resume`` skips it).
 COLUMNS = ("problem", "method", "k_t", "alpha", "seed", "objective", "total_time", "jerk_integral",
-           "max_violation", "feasible", "nit", "nfev", "wall_s", "h", "error")
+           "max_violation", "feasible", "nit", "nfev", "wall_s", "h", "error", "task_hash")
+# task_hash: ``jobs.fingerprint`` of the task a row ran (``resume`` reruns a row whose task has changed);
+# a table written before it existed reads with task_hash "" (every row runs again on resume).
 KEY = ("problem", "method", "k_t", "alpha", "seed")
 TABLE, CSV = "runs.parquet", "runs.csv"
 _DTYPES = {"problem": "str", "method": "str", "k_t": "float64", "alpha": "float64", "seed": "int64",
            "objective": "float64", "total_time": "float64", "jerk_integral": "float64",
            "max_violation": "float64", "feasible": "bool", "nit": "Int64", "nfev": "Int64",
-           "wall_s": "float64", "h": "str", "error": "str"}
+           "wall_s": "float64", "h": "str", "error": "str", "task_hash": "str"}
 
 
 def flat(df):
@@ -67,9 +69,13 @@ def check_out(out, resume: bool, out_name: str = "out", resume_name: str = "resu
     """
     if out is None:
         return None
+    from ..files import own_file
+
     folder = Path(out)
     if folder.exists() and not folder.is_dir():
         raise InputError(f"{out_name} {folder} exists and is not a folder")
+    for name in (TABLE, CSV):          # written by renaming, never through a symlink out of the folder
+        own_file(folder, name, out_name, "a study")
     has_table, has_csv = (folder / TABLE).exists(), (folder / CSV).exists()
     if not resume and (has_table or has_csv):
         raise InputError(f"{out_name} {folder} already holds a study table ({TABLE if has_table else CSV}): "
@@ -91,6 +97,8 @@ def read_table(path: Path, name: str | None = None):
         df = pd.read_parquet(io.BytesIO(path.read_bytes()))
     except Exception as e:  # noqa: BLE001 - pyarrow raises several types for a file that is not parquet
         raise InputError(f"{where}{path} is not a readable study table ({one_line(e)})") from None
+    if tuple(df.columns) == COLUMNS[:-1]:            # before task_hash
+        df["task_hash"] = ""
     if tuple(df.columns) != COLUMNS:
         raise InputError(f"{where}{path} is not a study table "
                          f"(its columns are {', '.join(map(str, df.columns))})")
