@@ -11,13 +11,14 @@ written, and ``-`` means standard output. An existing file keeps its mode.
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 import shutil
 import stat
 import sys
 import tempfile
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from .errors import InputError
@@ -32,6 +33,7 @@ class Target:
     path: Path | None        # None: standard output
     in_place: bool = False   # written through (device, FIFO, hard link) instead of renamed over
     mode: int | None = None  # an existing file's permission bits, kept
+    what: str = field(default="output", compare=False)   # the option it came from, for messages
 
 
 def target(path: str | os.PathLike, what: str = "output") -> Target:
@@ -42,7 +44,7 @@ def target(path: str | os.PathLike, what: str = "output") -> Target:
     """
     text = os.fspath(path)
     if text == STDOUT:
-        return Target(None)
+        return Target(None, what=what)
     if not text.strip():
         raise InputError(f"{what}: the output path is empty")
     try:
@@ -58,13 +60,16 @@ def target(path: str | os.PathLike, what: str = "output") -> Target:
     if st is not None and not stat.S_ISREG(st.st_mode):          # a device or FIFO: write through it
         if not os.access(text, os.W_OK):
             raise InputError(f"{what} {text}: cannot be written (permission denied)")
-        return Target(Path(text), in_place=True)
+        return Target(Path(text), in_place=True, what=what)
     real = Path(os.path.realpath(text))
     if st is not None:
         if not os.access(real, os.W_OK):
             raise InputError(f"{what} {text}: the file is read-only")
         check_folder(real.parent, what, text)
-        return Target(real, in_place=st.st_nlink > 1, mode=stat.S_IMODE(st.st_mode))
+        return Target(real, in_place=st.st_nlink > 1, mode=stat.S_IMODE(st.st_mode), what=what)
+    if os.path.islink(text) and not real.parent.is_dir():
+        raise InputError(f"{what} {text}: is a symlink to {real}, whose folder does not exist; fix the link "
+                         "or give another path (folders are not made along a link's target)")
     folder = real.parent
     while not folder.exists():                 # the folders that writing will create
         if folder.is_symlink():
@@ -73,7 +78,7 @@ def target(path: str | os.PathLike, what: str = "output") -> Target:
     if not folder.is_dir():
         raise InputError(f"{what} {text}: {folder} is a file, not a folder")
     check_folder(folder, what, text)
-    return Target(real)
+    return Target(real, what=what)
 
 
 def check_folder(folder: Path, what: str, text: str | None = None) -> None:
@@ -103,24 +108,38 @@ def atomic_path(path: str | os.PathLike | Target, what: str = "output") -> Itera
             folder.mkdir(parents=True, exist_ok=True)
         except OSError as e:
             raise InputError(f"{what} {t.path}: cannot create {folder} ({e.strerror})") from None
+    what = t.what if isinstance(path, Target) else what
     fd, tmp = tempfile.mkstemp(prefix=f".{t.path.name if t.path else 'stdout'}.", suffix=".tmp", dir=folder)
     os.close(fd)
     try:
-        yield Path(tmp)
-        if t.path is None:
-            with open(tmp, "rb") as src:
-                sys.stdout.flush()
-                shutil.copyfileobj(src, sys.stdout.buffer)
-                sys.stdout.buffer.flush()
-        elif t.in_place:
-            with open(tmp, "rb") as src, open(t.path, "wb") as dst:
-                shutil.copyfileobj(src, dst)
-        else:
-            os.chmod(tmp, t.mode if t.mode is not None else 0o666 & ~_umask())
-            os.replace(tmp, t.path)
+        try:
+            yield Path(tmp)
+        except OSError as e:
+            if e.errno in _FULL:         # the temporary file could not be written whole: say which output
+                raise InputError(f"{what} {t.path or STDOUT}: cannot be written ({e.strerror})") from None
+            raise
+        try:
+            if t.path is None:
+                with open(tmp, "rb") as src:
+                    sys.stdout.flush()
+                    shutil.copyfileobj(src, sys.stdout.buffer)
+                    sys.stdout.buffer.flush()
+            elif t.in_place:
+                with open(tmp, "rb") as src, open(t.path, "wb") as dst:
+                    shutil.copyfileobj(src, dst)
+            else:
+                os.chmod(tmp, t.mode if t.mode is not None else 0o666 & ~_umask())
+                os.replace(tmp, t.path)
+        except BrokenPipeError:
+            raise
+        except OSError as e:
+            raise InputError(f"{what} {t.path or STDOUT}: cannot be written ({e.strerror})") from None
     finally:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
+
+
+_FULL = {errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EROFS, errno.EIO}   # a write that failed for room
 
 
 def _umask() -> int:

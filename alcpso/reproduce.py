@@ -6,11 +6,13 @@ into place only when every notebook has passed, so the reports of an earlier run
 until a new run is complete. A failing notebook stops the run; its executed copy, with the error,
 is kept in ``<out>/failed/`` and the message names the notebook and the cell.
 
-A run owns only what it wrote: the output folder's manifest (``MANIFEST``) lists every file that
-earlier runs put there, and a run replaces or removes those and nothing else. A file in the way that
-the manifest does not list (a user's own, a symlink, a device) stops the run with an InputError before
-anything is moved. A run interrupted by a signal removes its staging folder; one killed outright
-leaves it behind, and the next run removes it (its pid file names a process that is gone).
+One run writes a folder at a time: it holds the folder's lock (``files.folder_lock``), and a second
+run into the same folder is refused at once with one line naming it. A run owns only what it wrote:
+the output folder's manifest (``MANIFEST``) lists every file that earlier runs put there, and a run
+replaces or removes those and nothing else. A file in the way that the manifest does not list (a
+user's own, a symlink, a device) stops the run with an InputError before anything is moved. A run
+interrupted by a signal removes its staging folder; one killed outright leaves it behind, and the
+next run removes it (its pid file names a process that is gone).
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ from pathlib import Path
 
 from . import resources
 from .errors import InputError, NotebookFailed
-from .files import check_folder
+from .files import check_folder, folder_lock
 
 NOTEBOOK_DIR = resources.notebooks()
 # 07 runs before 06: it reads the best-known optimum from the runs of 03-05, and 06 summarises it.
@@ -159,6 +161,13 @@ def run(out: str | Path = "reports", only: str | None = None, budget: str = "ful
     name = {**NAMES, **(names or {})}["out"]
     jobs = plan(env_path, budget, only, notebook_dir, names)
     out = check_out(out, name)
+    with folder_lock(out, name, "alcpso reproduce"):     # one run at a time per folder: a second is refused
+        return _run(out, jobs, only, notebook_dir, log, name)
+
+
+def _run(out: Path, jobs: list[Job], only: str | None, notebook_dir: Path, log: Callable[[str], None],
+         name: str) -> Path:
+    """``run``'s work, with the output folder's lock held."""
     owned = _read_manifest(out, name)
     for job in jobs:                 # the files every run writes: a user's file in the way stops it now
         for suffix in (".ipynb", ".html"):
@@ -352,7 +361,11 @@ def _swap(staging: Path, out: Path, owned: dict[str, list[str]], name: str = "ou
         for rel in stale:
             (out / rel).unlink()
             _prune(out, (out / rel).parent)
-        _write_manifest(out, {"files": new, "failed": []})
+        # merged, not replaced: a file that the manifest lists now (read again, under the lock) and that
+        # this run neither wrote nor removed stays listed, so it stays ours
+        now = _read_manifest(out, name)
+        kept = [rel for rel in now["files"] if rel not in new and rel not in stale and _ours(out, rel, now)]
+        _write_manifest(out, {"files": new + kept, "failed": []})
     finally:
         shutil.rmtree(old, ignore_errors=True)
 

@@ -27,7 +27,34 @@ class Parser(argparse.ArgumentParser):
 
 
 # A plain decimal or scientific number: no spaces inside, no digit separators ("7 5" and "7_5" are not 75).
-_NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
+# ASCII digits only: \d would take Arabic-Indic and other Unicode digits, which float() reads too.
+_NUMBER = re.compile(r"[+-]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][+-]?[0-9]+)?")
+
+
+def number(text: str, name: str) -> float:
+    """One plain decimal number (ASCII digits, no separators); ``name`` is the flag it is reported under."""
+    v = text.strip()
+    if not _NUMBER.fullmatch(v):
+        raise InputError(f"{name} must be comma-separated numbers, got {text!r}")
+    return float(v)
+
+
+def plain_float(text: str) -> float:
+    """argparse's ``type`` for one number: ASCII digits only (``float`` alone takes "٧.٥" and "1_0"); nan
+    and inf pass, for the option's own check to name its range."""
+    if not (_NUMBER.fullmatch(text.strip()) or re.fullmatch(r"[+-]?(nan|inf|infinity)", text.strip(), re.I)):
+        raise argparse.ArgumentTypeError(f"must be a plain decimal number, got {text!r}")
+    return float(text)
+
+
+def plain_int(text: str) -> int:
+    """argparse's ``type`` for a whole number: ASCII digits only (``int`` alone takes "٧" and "1_0")."""
+    if not re.fullmatch(r"[+-]?[0-9]+", text.strip()):
+        raise ValueError(text)             # argparse: "argument --seed: invalid int value: '1.5'"
+    return int(text)
+
+
+plain_int.__name__ = "int"                 # what argparse's message calls the expected type
 
 
 def floats(text: str, name: str) -> np.ndarray:
@@ -51,8 +78,8 @@ def add_env(p: argparse.ArgumentParser, json_help: str = "print JSON instead of 
 
 
 def add_objective(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--kt", type=float, help="time weighting K_T in [0, 1] (default: first of [objective] k_t)")
-    p.add_argument("--alpha", type=float, help="elastic coefficient (default: [objective] alpha)")
+    p.add_argument("--kt", type=plain_float, help="time weighting K_T in [0, 1] (default: first of [objective] k_t)")
+    p.add_argument("--alpha", type=plain_float, help="elastic coefficient (default: [objective] alpha)")
 
 
 def environment(args):

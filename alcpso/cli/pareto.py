@@ -9,7 +9,7 @@ from .. import pareto
 from ..errors import InputError
 from ..files import target
 from ..study import processes
-from .common import EXIT_OK, add_env, environment, table, to_json
+from .common import EXIT_OK, add_env, environment, plain_int, table, to_json
 
 
 def _method(text: str) -> str:
@@ -23,15 +23,15 @@ def _method(text: str) -> str:
 def add_parser(sub) -> None:
     p = sub.add_parser("pareto", help="the time-jerk Pareto front (weighted sums and epsilon-constraints) "
                        "into DIR/front.csv")
-    p.add_argument("--points", type=int, default=pareto.DEFAULT_POINTS, metavar="N",
+    p.add_argument("--points", type=plain_int, default=pareto.DEFAULT_POINTS, metavar="N",
                    help="points of each scheme: N weightings K_T in [0, 1] and N time limits "
                         f"(default {pareto.DEFAULT_POINTS})")
     p.add_argument("--method", type=_method, choices=pareto.METHODS, default="sqp", metavar="M",
                    help=f"solver of each point: {', '.join(pareto.METHODS)} (default sqp: SLSQP from starts "
                         "built from the front's two ends)")
     p.add_argument("--out", default="pareto", metavar="DIR", help="output folder (default: pareto)")
-    p.add_argument("--seed", type=int, help="seed of every random choice (default: [seeds] default)")
-    p.add_argument("--workers", type=int, metavar="W", help="processes (default: one per core; 1: this one)")
+    p.add_argument("--seed", type=plain_int, help="seed of every random choice (default: [seeds] default)")
+    p.add_argument("--workers", type=plain_int, metavar="W", help="processes (default: one per core; 1: this one)")
     add_env(p, json_help="print a JSON summary instead of the table")
     p.set_defaults(func=run)
 

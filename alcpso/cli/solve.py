@@ -6,7 +6,18 @@ import math
 import sys
 
 from ..errors import InputError
-from .common import EXIT_INFEASIBLE, EXIT_OK, add_env, add_objective, environment, heartbeat, problem, to_json
+from .common import (
+    EXIT_INFEASIBLE,
+    EXIT_OK,
+    add_env,
+    add_objective,
+    environment,
+    heartbeat,
+    plain_float,
+    plain_int,
+    problem,
+    to_json,
+)
 
 # What a sampled output may hold: beyond this many values the samples, their text and rerun's copy
 # would not fit in memory on an ordinary machine; the message says how to stay below it.
@@ -20,12 +31,12 @@ def add_parser(sub) -> None:
     p.add_argument("--method", choices=METHODS, default=DEFAULT_METHOD,
                    help=f"default: {DEFAULT_METHOD} (this package's choice for any task); "
                    "alcpso: the paper's algorithm")
-    p.add_argument("--seed", type=int, help="seed of every random choice (default: [seeds] default)")
+    p.add_argument("--seed", type=plain_int, help="seed of every random choice (default: [seeds] default)")
     p.add_argument("--csv", metavar="OUT", help="write the sampled trajectory: t, q1, v1, a1, jerk1, ... "
                    "('-': standard output)")
     p.add_argument("--rrd", metavar="OUT", help="write a rerun recording of the trajectory and the arm "
                    "(open it with: rerun OUT)")
-    p.add_argument("--rate", type=float, metavar="HZ", help="sampling rate of --csv and --rrd (default 100 Hz)")
+    p.add_argument("--rate", type=plain_float, metavar="HZ", help="sampling rate of --csv and --rrd (default 100 Hz)")
     add_env(p)
     add_objective(p)
     p.set_defaults(func=run)

@@ -7,7 +7,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from ..errors import InputError
-from .common import EXIT_INTERRUPTED, EXIT_OK
+from .common import EXIT_INTERRUPTED, EXIT_OK, plain_float, plain_int
 
 
 def add_parser(sub) -> None:
@@ -19,8 +19,9 @@ def add_parser(sub) -> None:
                    "(repeat for several; the problem column is the file's stem)")
     p.add_argument("--methods", required=True, metavar="M[,M...]", help=f"solvers, from {', '.join(METHODS)}")
     p.add_argument("--kt", required=True, metavar="K[,K...]", help="weightings K_T, each in [0, 1]")
-    p.add_argument("--alpha", type=float, help="elastic coefficient of every run (default: each file's)")
-    p.add_argument("--seeds", type=int, required=True, metavar="N", help="seeds [seeds] default, default + 1, ...")
+    p.add_argument("--alpha", type=plain_float, help="elastic coefficient of every run (default: each file's)")
+    p.add_argument("--seeds", type=plain_int, required=True, metavar="N",
+                   help="seeds [seeds] default, default + 1, ...")
     p.add_argument("--out", required=True, metavar="DIR", help="folder of the table")
     p.add_argument("--scheduler", default="local", metavar="local|tcp://HOST:PORT",
                    help="local: a LocalCluster of one process per core (default); or a running Dask scheduler")
@@ -82,7 +83,6 @@ def _names(text: str, flag: str) -> list[str]:
 
 
 def _number(text: str, flag: str) -> float:
-    try:
-        return float(text)
-    except ValueError:
-        raise InputError(f"{flag} must be comma-separated numbers, got {text!r}") from None
+    from .common import number
+
+    return number(text, flag)
