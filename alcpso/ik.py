@@ -21,6 +21,7 @@ from scipy.integrate import solve_ivp
 from . import paths, robot, schema
 from .errors import InputError
 
+_SAME_AGAIN_S = 30.0          # a progress line that repeats the last percentage waits this long
 _PROGRESS_AFTER_S = 2.0       # a run longer than this reports its progress on stderr, every 2 s
 
 
@@ -214,8 +215,11 @@ def solve_ik(arm, q0_deg, path, settings: schema.IKSettings, times, *, progress=
             now = time.monotonic()
             last = clock["shown"] if clock["shown"] is not None else clock["start"]
             if now - clock["start"] > _PROGRESS_AFTER_S and now - last >= _PROGRESS_AFTER_S:
-                clock["shown"] = now
-                progress(float(path.travelled(t)) / float(path.travelled(path.duration)))
+                fraction = float(path.travelled(t)) / float(path.travelled(path.duration))
+                # the same percentage again says nothing new: shown once, then only every _SAME_AGAIN_S
+                if round(100 * fraction) != clock.get("pct") or now - last >= _SAME_AGAIN_S:
+                    clock["shown"], clock["pct"] = now, round(100 * fraction)
+                    progress(fraction)
 
     if extra is None:
         def rhs(t: float, q: np.ndarray) -> np.ndarray:
