@@ -88,11 +88,11 @@ def run(args) -> int:
         result = solve(prob, args.method, env, seed=args.seed)
     csv_check = None
     if args.csv is not None:
-        csv_check = write_csv(args.csv, prob.trajectory(result.h), rate, env.limits)
+        csv_check = write_csv(outputs["--csv"], prob.trajectory(result.h), rate, env.limits)   # names --csv
     if args.rrd is not None:          # rerun is imported only here
         from ..recording import record_result
 
-        record_result(args.rrd, prob, result, env, rate_hz=rate)
+        record_result(outputs["--rrd"], prob, result, env, rate_hz=rate)
     deviation = None
     if env.robot is not None and env.path is not None:     # how far the tip strays from the path
         from ..accuracy import from_environment as path_deviation

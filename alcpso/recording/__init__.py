@@ -137,7 +137,7 @@ def record(path: str | os.PathLike, trajectory: Trajectory, *, rate_hz: float,
     rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id, send_properties=False)
     if not rr.is_enabled(recording=rec):
         raise InputError("rerun logging is disabled (RERUN=off in the environment); unset it to write "
-                         f"the recording {path}")
+                         f"the recording {getattr(path, 'path', path)}")
     with atomic_path(path) as tmp:
         try:
             rec.set_log_time_enabled(False)

@@ -1,0 +1,436 @@
+"""Issue 19: the newer commands (study, pareto, reproduce, URDF arms, --rrd) under hostile input,
+concurrency and odd files. Nothing a user had is lost, nothing hangs or exhausts the machine, and a
+mistake is one line and exit 2. The concurrency cases use two real processes."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import resource
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from http.server import BaseHTTPRequestHandler, HTTPServer
+from pathlib import Path
+
+import pytest
+
+from alcpso import cli, environment, files, reproduce
+from alcpso.errors import InputError
+from tests.test_robots import LIMITS, write_env
+
+ROOT = Path(__file__).resolve().parents[1]
+ENV = ROOT / "alcpso" / "environment.toml"
+
+
+def run(capsys, *argv):
+    code = cli.main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def one_line(code, err, needle):
+    assert code == 2, err
+    assert err.count("\n") == 1 and "Traceback" not in err, err
+    assert needle in err, err
+
+
+def _limit_memory():                    # a run that would read or allocate without bound fails, not the machine
+    resource.setrlimit(resource.RLIMIT_AS, (4 * 2**30, 4 * 2**30))
+
+
+def cli_process(*args, timeout=60, cwd=None, **kw):
+    """The CLI as a user runs it, in its own process, with 4 GiB of address space and a deadline."""
+    return subprocess.run([sys.executable, "-m", "alcpso", *map(str, args)], capture_output=True, text=True,
+                          cwd=cwd or ROOT, timeout=timeout, preexec_fn=_limit_memory, **kw)
+
+
+@pytest.fixture
+def holder(tmp_path):
+    """Another process that holds a folder's lock, as a running study, pareto or reproduce does."""
+    procs = []
+
+    def hold(folder: Path):
+        folder.mkdir(parents=True, exist_ok=True)
+        code = ("import sys, time; from alcpso.files import folder_lock\n"
+                f"with folder_lock({str(folder)!r}):\n    print('held', flush=True); time.sleep(120)\n")
+        p = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, stdout=subprocess.PIPE, text=True)
+        procs.append(p)
+        assert p.stdout.readline().strip() == "held"
+        return p
+
+    yield hold
+    for p in procs:
+        p.kill()
+        p.wait()
+
+
+# ------------------------------------------------------------------------------ data loss
+
+def test_a_second_study_into_one_out_is_refused(tmp_path, holder):
+    holder(tmp_path / "cc1")
+    p = cli_process("study", "--env", ENV, "--methods", "sqp", "--kt", "1", "--seeds", "1", "--out",
+                    tmp_path / "cc1")
+    one_line(p.returncode, p.stderr, "another study run is writing into this folder")
+    assert not (tmp_path / "cc1" / "runs.parquet").exists()
+
+
+@pytest.mark.slow
+def test_two_real_studies_into_one_out_one_refused(tmp_path):
+    """Two `alcpso study` processes at once: one runs, the other refuses; the table holds one study."""
+    out = tmp_path / "cc"
+    args = [sys.executable, "-m", "alcpso", "study", "--env", str(ENV), "--methods", "sqp", "--kt", "1",
+            "--seeds", "2", "--out", str(out), "--scheduler", "tcp://127.0.0.1:1"]   # refused after the lock
+    # a scheduler nobody listens on: each holds the lock for the 10 s probe, so the two overlap
+    a = subprocess.Popen(args, cwd=ROOT, stderr=subprocess.PIPE, text=True)
+    time.sleep(4.0)
+    b = subprocess.run(args, cwd=ROOT, capture_output=True, text=True, timeout=60)
+    a.communicate(timeout=60)
+    one_line(b.returncode, b.stderr, "another study run is writing into this folder")
+
+
+def test_a_second_pareto_and_reproduce_into_one_out_are_refused(tmp_path, holder, capsys):
+    holder(tmp_path / "p")
+    one_line(*run(capsys, "pareto", "--points", "2", "--workers", "1", "--out", tmp_path / "p")[::2],
+             "another alcpso pareto run is writing into this folder")
+    holder(tmp_path / "r")
+    one_line(*run(capsys, "reproduce", "--only", "02", "--budget", "quick", "--out", tmp_path / "r")[::2],
+             "another alcpso reproduce run is writing into this folder")
+
+
+def test_reproduce_merges_the_manifest_it_finds_at_the_end(tmp_path):
+    """A run's manifest keeps what another run listed meanwhile, not only its own files."""
+    out, staging = tmp_path / "out", tmp_path / "out" / ".staging-x"
+    (out / "notebooks").mkdir(parents=True)
+    (out / "notebooks" / "01.ipynb").write_text("{}")               # written by another run meanwhile
+    (out / reproduce.MANIFEST).write_text(json.dumps({"files": ["notebooks/01.ipynb"], "failed": []}))
+    (staging / "notebooks").mkdir(parents=True)
+    (staging / "notebooks" / "02.ipynb").write_text("{}")
+    reproduce._swap(staging, out, {"files": [], "failed": []})       # this run read an empty manifest
+    listed = json.loads((out / reproduce.MANIFEST).read_text())["files"]
+    assert sorted(listed) == ["notebooks/01.ipynb", "notebooks/02.ipynb"]
+
+
+def test_pareto_never_replaces_a_users_front_csv_nor_writes_through_a_symlink(tmp_path, capsys):
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "front.csv").write_text("my own front\n")
+    one_line(*run(capsys, "pareto", "--points", "2", "--workers", "1", "--out", mine)[::2],
+             "front.csv is not a file that alcpso pareto wrote")
+    assert (mine / "front.csv").read_text() == "my own front\n"
+    outside = tmp_path / "outside.csv"
+    outside.write_text("precious\n")
+    linked = tmp_path / "linked"
+    linked.mkdir()
+    (linked / "front.csv").symlink_to(outside)
+    one_line(*run(capsys, "pareto", "--points", "2", "--workers", "1", "--out", linked)[::2], "is a symlink")
+    assert outside.read_text() == "precious\n"
+
+
+def test_pareto_replaces_its_own_front_csv(tmp_path, capsys, monkeypatch):
+    from alcpso import pareto
+
+    def tiny(env, points, method, map, seed):
+        import pandas as pd
+
+        df = pd.DataFrame({"scheme": ["weighted"], "k_t": [1.0], "tau": [60.0], "total_time": [7.0],
+                           "jerk_integral": [1.0], "objective": [1.0], "max_violation": [0.0],
+                           "feasible": [True], "h": [[1.0] * 8], "nfev": [1]})
+        df.attrs.update(t_min=7.0, anchor_nfev=0)
+        return df
+
+    monkeypatch.setattr(pareto, "front", tiny)
+    for _ in range(2):                  # the second run replaces the file the first wrote
+        code, _, err = run(capsys, "pareto", "--points", "2", "--workers", "1", "--out", tmp_path / "p")
+        assert code == 0, err
+    (tmp_path / "p" / "front.csv").write_text("edited by hand\n")   # now the user's
+    one_line(*run(capsys, "pareto", "--points", "2", "--workers", "1", "--out", tmp_path / "p")[::2],
+             "not a file that alcpso pareto wrote (or it was edited since)")
+
+
+def _table(tmp_path, task: Path, out: Path, resume=False, say=None):
+    from alcpso import study
+
+    return study.study({task.stem: environment.load(task)}, ["sqp"], [1.0], 1, out=out, resume=resume,
+                       progress=say or (lambda line: None))
+
+
+def test_study_resume_refuses_a_runs_csv_symlink(tmp_path):
+    out = tmp_path / "s"
+    _table(tmp_path, ENV, out)
+    outside = tmp_path / "outside.csv"
+    outside.write_text("precious\n")
+    (out / "runs.csv").unlink()
+    (out / "runs.csv").symlink_to(outside)
+    with pytest.raises(InputError, match="runs.csv is a symlink"):
+        _table(tmp_path, ENV, out, resume=True)
+    assert outside.read_text() == "precious\n"
+
+
+# ------------------------------------------------------------------------------ wrong answers
+
+def test_study_resume_reruns_a_task_whose_file_changed(tmp_path):
+    task = tmp_path / "task.toml"
+    shutil.copy(ENV, task)
+    out = tmp_path / "s"
+    first = _table(tmp_path, task, out)
+    task.write_text(re.sub(r"velocity_deg_s = [0-9.]+", "velocity_deg_s = 40.0", task.read_text()))
+    lines = []
+    again = _table(tmp_path, task, out, resume=True, say=lines.append)
+    assert lines[0].startswith("study: 1 run on") and "task file has changed" in lines[0], lines[0]
+    assert again["objective"][0] != first["objective"][0]
+    assert again["task_hash"][0] != first["task_hash"][0]
+    lines.clear()
+    _table(tmp_path, task, out, resume=True, say=lines.append)       # unchanged now: nothing to run
+    assert lines[0].startswith("study: 0 runs"), lines[0]
+
+
+URDF_JOINT = ('<joint name="{name}" type="revolute"><parent link="{parent}"/><child link="{child}"/>'
+              '<origin xyz="0.1 0 0" rpy="0 0 0"/><axis xyz="0 0 1"/>{extra}'
+              '<limit lower="-7" upper="7" effort="1" velocity="1"/></joint>')
+
+
+def urdf(folder: Path, joints, links=("base", "l1", "l2", "tool")) -> str:
+    body = ['<robot name="t">'] + [f'<link name="{name}"/>' for name in links]
+    body += [URDF_JOINT.format(name=n, parent=p, child=c, extra=x) for n, p, c, x in joints]
+    (folder / "arm.urdf").write_text("\n".join(body + ["</robot>"]))
+    return write_env(folder, '[robot]\nmodel = "urdf"\nurdf = "arm.urdf"\nbase_link = "base"\ntip_link = "tool"\n'
+                     'start_deg = [0, 0, 0]\n[path]\nkind = "line"\nstart_mm = [0, 0, 0]\nend_mm = [1, 0, 0]\n'
+                     f'ramp_mm = 0.1\nramp_time_s = 1.0\nplan_points = 2\n{LIMITS}')
+
+
+CHAIN = [("j1", "base", "l1", ""), ("j2", "l1", "l2", ""), ("j3", "l2", "tool", "")]
+URDF_BAD = {
+    "mimic": ([CHAIN[0], CHAIN[1], ("j3", "l2", "tool", '<mimic joint="j2" multiplier="2"/>')],
+              "joint 'j3' on the chain mimics 'j2'; coupled joints are not supported"),
+    "two parents": (CHAIN + [("j4", "base", "l2", "")], "link 'l2' has two parents (joints 'j2' and 'j4')"),
+    "cycle": ([("j1", "base", "l1", ""), ("j2", "tool", "l2", ""), ("j3", "l2", "tool", "")],
+              "the joints form a cycle through link"),
+    "cycle through the base": ([("j0", "l1", "base", "")] + CHAIN, "the joints form a cycle through link"),
+    "undeclared link": ([CHAIN[0], ("j2", "l1", "elbow", ""), CHAIN[2]],
+                        "joint 'j2' names child link 'elbow', which no <link> declares"),
+    "no name": ([CHAIN[0], ("", "l1", "l2", ""), CHAIN[2]], "a <joint> has no name"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(URDF_BAD))
+def test_a_urdf_that_is_not_a_tree_is_one_line(case, tmp_path):
+    """Before Pinocchio is called, and without hanging (a cycle used to loop, growing 45 MB/s)."""
+    joints, needle = URDF_BAD[case]
+    p = cli_process("ik", "--env", urdf(tmp_path, joints), timeout=30)
+    one_line(p.returncode, p.stderr, needle)
+
+
+def test_a_well_formed_urdf_chain_still_loads(tmp_path):
+    pytest.importorskip("pinocchio")
+    from alcpso import robot
+
+    urdf(tmp_path, CHAIN)
+    arm = robot.URDFArm(tmp_path / "arm.urdf", "base", "tool")
+    assert arm.joint_names == ("j1", "j2", "j3")
+
+
+def test_a_huge_urdf_is_refused_quickly(tmp_path, capsys):
+    links = 400_000
+    body = "".join(f'<link name="l{i}"/>' for i in range(links))
+    (tmp_path / "arm.urdf").write_text(f'<robot name="big"><link name="base"/><link name="tool"/>{body}</robot>')
+    env = write_env(tmp_path, '[robot]\nmodel = "urdf"\nurdf = "arm.urdf"\nbase_link = "base"\ntip_link = "tool"\n'
+                    'start_deg = [0]\n[path]\nkind = "line"\nstart_mm = [0, 0, 0]\nend_mm = [1, 0, 0]\n'
+                    f'ramp_mm = 0.1\nramp_time_s = 1.0\nplan_points = 2\n{LIMITS}')
+    one_line(*run(capsys, "ik", "--env", env)[::2], "more than 10000 links or joints")
+    (tmp_path / "arm.urdf").write_text(f'<robot name="big">{body * 3}</robot>')       # over 16 MiB
+    one_line(*run(capsys, "ik", "--env", env)[::2], "more than the 16777216 bytes")
+
+
+def test_a_urdf_with_entities_is_refused(tmp_path, capsys):
+    (tmp_path / "arm.urdf").write_text('<?xml version="1.0"?><!DOCTYPE r [<!ENTITY a "aaaaaaaa">]>'
+                                       '<robot name="t"><link name="base"/></robot>')
+    env = write_env(tmp_path, '[robot]\nmodel = "urdf"\nurdf = "arm.urdf"\nbase_link = "base"\n'
+                    'tip_link = "base"\nstart_deg = [0]\n' + LIMITS)
+    one_line(*run(capsys, "ik", "--env", env)[::2], "has a DOCTYPE or ENTITY declaration")
+
+
+# ------------------------------------------------------------------------------ hangs and exhausted machines
+
+def test_env_dev_zero_and_a_fifo_are_refused_not_read(tmp_path):
+    p = cli_process("evaluate", "--env", "/dev/zero", "--h", "1", timeout=30)
+    one_line(p.returncode, p.stderr, "/dev/zero: not a regular file")
+    fifo = tmp_path / "env.toml"
+    os.mkfifo(fifo)
+    p = cli_process("evaluate", "--env", fifo, "--h", "1", timeout=30)
+    one_line(p.returncode, p.stderr, "not a regular file")
+
+
+def test_an_env_file_over_the_cap_is_refused(tmp_path, capsys):
+    big = tmp_path / "big.toml"
+    with open(big, "wb") as f:
+        f.truncate(files.MAX_INPUT_BYTES + 1)
+    one_line(*run(capsys, "evaluate", "--env", big, "--h", "1")[::2], "more than the 16777216 bytes")
+
+
+def test_huge_counts_are_refused_before_work():
+    p = cli_process("study", "--env", ENV, "--methods", "sqp", "--kt", "1", "--seeds", "10000000000",
+                    "--out", "/nonexistent-alcpso/s", timeout=60)
+    one_line(p.returncode, p.stderr, "--seeds 10000000000: 10000000000 runs")
+    p = cli_process("pareto", "--points", "100000000", "--out", "/nonexistent-alcpso/p", timeout=60)
+    one_line(p.returncode, p.stderr, "--points: 100000000 points per scheme is more than the 100000 allowed")
+
+
+def _silent_listener():
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    s.listen(8)
+    held = []
+    threading.Thread(target=lambda: held.extend(s.accept() for _ in range(8)), daemon=True).start()
+    return s, s.getsockname()[1]
+
+
+def _http_server():
+    class Quiet(BaseHTTPRequestHandler):
+        def log_message(self, *args):
+            pass
+
+    server = HTTPServer(("127.0.0.1", 0), Quiet)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    return server, server.server_address[1]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", ["silent", "http"])
+def test_a_scheduler_that_is_not_dask_times_out_in_10_s(kind, tmp_path):
+    pytest.importorskip("distributed")
+    server, port = _silent_listener() if kind == "silent" else _http_server()
+    try:
+        t0 = time.monotonic()
+        p = cli_process("study", "--env", ENV, "--methods", "sqp", "--kt", "1", "--seeds", "1", "--out",
+                        tmp_path / "s", "--scheduler", f"tcp://127.0.0.1:{port}", timeout=90)
+        waited = time.monotonic() - t0
+    finally:
+        server.close() if kind == "silent" else server.shutdown()
+    one_line(p.returncode, p.stderr, f"--scheduler tcp://127.0.0.1:{port}:")
+    assert "Dask scheduler" in p.stderr and "--rate" not in p.stderr, p.stderr
+    assert waited < 40, waited          # the probe's 10 s and the interpreter's start, not minutes
+
+
+# ------------------------------------------------------------------------------ tracebacks instead of one line
+
+def test_pareto_negative_seed_is_one_line(capsys, tmp_path):
+    one_line(*run(capsys, "pareto", "--seed", "-1", "--points", "2", "--out", tmp_path / "p")[::2],
+             "--seed must be a whole number >= 0, got -1")
+
+
+@pytest.mark.slow
+def test_ctrl_c_on_a_study_prints_one_line(tmp_path):
+    pytest.importorskip("distributed")
+    p = subprocess.Popen([sys.executable, "-m", "alcpso", "study", "--env", str(ENV), "--methods", "alcpso",
+                          "--kt", "0.5", "--seeds", "300", "--out", str(tmp_path / "s"), "--scheduler", "local"],
+                         cwd=ROOT, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    deadline = time.monotonic() + 90
+    while not (tmp_path / "s" / "runs.parquet").exists() and time.monotonic() < deadline:
+        time.sleep(0.2)
+    os.killpg(p.pid, signal.SIGINT)     # a terminal's Ctrl-C reaches the whole process group
+    err = p.communicate(timeout=60)[1]
+    others = [line for line in err.splitlines() if not line.startswith("study [")]
+    assert p.returncode == 130, err
+    assert len(others) == 2 and others[1].startswith("study: interrupted"), "\n".join(others[:20])
+
+
+# ------------------------------------------------------------------------------ smaller
+
+def _snippet(page: str) -> str:
+    text = (ROOT / "docs" / page).read_text()
+    return re.search(r"From Python.*?```python\n(.*?)```", text, re.S).group(1)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("page, tiny", [
+    ("pareto.md", [("points=41", "points=2, schemes=['epsilon']"), ("study.processes()", "study.processes(2)")]),
+    ("studies.md", [('["alcpso", "sqp"], [1.0, 0.5], 5', '["sqp"], [1.0], 1'), ('scheduler="local")',
+                                                                               'scheduler="local", workers=1)')]),
+])
+def test_the_from_python_snippets_run_as_scripts(page, tiny, tmp_path):
+    code = _snippet(page)
+    assert 'if __name__ == "__main__":' in code
+    for old, new in tiny:
+        assert old in code, old
+        code = code.replace(old, new)
+    (tmp_path / "snippet.py").write_text(code)
+    p = subprocess.run([sys.executable, "snippet.py"], cwd=tmp_path, capture_output=True, text=True, timeout=240,
+                       env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert p.returncode == 0, p.stderr[-3000:]
+
+
+def test_a_dangling_symlink_output_makes_no_folders(tmp_path):
+    link = tmp_path / "out.rrd"
+    link.symlink_to(tmp_path / "nowhere" / "deeper" / "out.rrd")
+    with pytest.raises(InputError, match="--rrd .*is a symlink to .*whose folder does not exist"):
+        files.target(link, "--rrd")
+    assert not (tmp_path / "nowhere").exists()
+    ok = tmp_path / "ok.csv"                       # a dangling link into an existing folder: written through
+    ok.symlink_to(tmp_path / "made.csv")
+    files.write_text(files.target(ok, "--csv"), "x\n")
+    assert ok.is_symlink() and (tmp_path / "made.csv").read_text() == "x\n"
+
+
+def test_a_study_checks_each_tasks_ik_before_any_run(tmp_path):
+    from alcpso.cli import study
+
+    far = (ROOT / "alcpso" / "data" / "problems" / "planar4_line.toml").read_text()
+    far = far.replace("end_mm = [586.078, 62.064]", "end_mm = [586.078, -3000.0]")
+    task = write_env(tmp_path, far, "far.toml")
+    with pytest.raises(InputError, match=r"--env .*far.toml: \[path\]"):
+        study.command([task], "sqp", "1", 1, str(tmp_path / "s"), scheduler=None)
+    assert not (tmp_path / "s").exists()
+
+
+def test_a_utf8_bom_is_accepted(tmp_path):
+    f = tmp_path / "bom.toml"
+    f.write_bytes(b"\xef\xbb\xbf" + ENV.read_bytes())
+    assert environment.load(f).limits == environment.load(ENV).limits
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["evaluate", "--h", "\u0667.\u0665"], "--h must be comma-separated numbers"),
+    (["evaluate", "--h", "7.5", "--kt", "\u0661"], "argument --kt: must be a plain decimal number"),
+    (["study", "--env", str(ENV), "--methods", "sqp", "--kt", "\u0661", "--seeds", "1", "--out", "x"],
+     "--kt must be comma-separated numbers"),
+    (["study", "--env", str(ENV), "--methods", "sqp", "--kt", "1", "--seeds", "\u0661", "--out", "x"],
+     "argument --seeds: invalid int value"),
+])
+def test_non_ascii_digits_are_refused(argv, needle, capsys):
+    one_line(*run(capsys, *argv)[::2], needle)
+
+
+def test_a_full_device_names_the_option(capsys):
+    if not os.path.exists("/dev/full"):
+        pytest.skip("no /dev/full")
+    with pytest.raises(InputError, match="--csv /dev/full: cannot be written"):
+        with files.atomic_path(files.target("/dev/full", "--csv")) as tmp:
+            tmp.write_text("x" * 100)
+    one_line(*run(capsys, "solve", "--method", "sqp", "--kt", "1", "--csv", "/dev/full")[::2],
+             "--csv /dev/full: cannot be written (No space left on device)")
+
+
+@pytest.mark.slow
+def test_pareto_prints_progress_while_it_solves(monkeypatch):
+    import importlib
+
+    import alcpso
+
+    front_module = importlib.import_module("alcpso.pareto.front")     # the module, not its function front
+
+    monkeypatch.setattr(front_module, "PROGRESS_EVERY_S", 0.0)
+    lines = []
+    front_module.front(alcpso.load(), points=2, map=map, schemes=["epsilon"], progress=lines.append)
+    assert any(re.search(r"pareto  \d+/\d+ solves of \d+ points", line) for line in lines), lines
+
+
+def test_docs_robots_does_not_call_sqp_multistart():
+    text = (ROOT / "docs" / "robots.md").read_text()
+    assert "`--method sqp` (multi-start" not in text
+
