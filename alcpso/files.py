@@ -6,6 +6,12 @@ not a plain file of its own, renaming over it would change what the user had, so
 through instead: a symlink is followed (the link stays a link), a hard-linked file is rewritten in
 place (its other names see the new content), a device or FIFO (``/dev/stdout``) is opened and
 written, and ``-`` means standard output. An existing file keeps its mode.
+
+A folder of outputs (``study``, ``pareto``, ``reproduce``) is different: it holds files of ours only,
+renamed into place and never written through a link (``own_file``, ``check_ours`` and the ledger
+``record_ours`` keeps), and one run writes it at a time (``folder_lock``). Inputs are read by
+``read_bytes``: regular files only, with a size cap. ``check_count`` checks a user's count against a
+cap and the memory at hand before any work.
 """
 
 from __future__ import annotations

@@ -231,22 +231,25 @@ def check_out(out: str | Path, name: str = "out") -> Path:
 
 
 def _read_manifest(out: Path, name: str = "out") -> dict[str, list[str]]:
-    path = out / MANIFEST
+    from .files import own_file, read_bytes
+
+    path = own_file(out, MANIFEST, name, "alcpso reproduce")     # a symlink or hard link: refused
     if not path.exists():
         return {"files": [], "failed": []}
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
+        data = json.loads(read_bytes(path, "manifest", 1 << 24).decode("utf-8"))
         return {"files": [str(f) for f in data["files"]], "failed": [str(f) for f in data.get("failed", [])]}
-    except (OSError, ValueError, KeyError, TypeError):
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
         raise InputError(f"{name} {out}: its manifest {MANIFEST} is unreadable; move it away (the files it "
                          "listed are then left alone) or choose another folder") from None
 
 
 def _write_manifest(out: Path, owned: dict[str, list[str]]) -> None:
-    from .files import write_text
+    from .files import own_file, write_text
 
-    write_text(out / MANIFEST, json.dumps({"written_by": "alcpso reproduce", "files": sorted(owned["files"]),
-                                           "failed": sorted(owned["failed"])}, indent=1) + "\n")
+    path = own_file(out, MANIFEST, "manifest", "alcpso reproduce")       # never written through a link
+    write_text(path, json.dumps({"written_by": "alcpso reproduce", "files": sorted(owned["files"]),
+                                 "failed": sorted(owned["failed"])}, indent=1) + "\n")
 
 
 def _ours(out: Path, rel: str, owned: dict[str, list[str]]) -> bool:

@@ -36,7 +36,9 @@ def study(tasks: Mapping[str, Environment], methods: Sequence[str], k_ts: Sequen
     ``out/runs.parquet`` and ``out/runs.csv`` as runs finish (at most every WRITE_EVERY_S seconds,
     after the last run, and when interrupted), each file whole (temporary file, then rename): a
     killed study keeps its finished rows, all but the last half second's if the process is killed.
-    Nothing else in ``out`` is touched.
+    Nothing else in ``out`` is touched but the lock ``.alcpso.lock``, held while the study runs: a
+    second study into the same ``out`` raises InputError at once. ``resume`` keeps a row only when
+    its ``task_hash`` (``jobs.fingerprint`` of its task) is the task's now.
 
     Parameters
     ----------
