@@ -312,14 +312,35 @@ def task_of(env: schema.Environment):
         raise InputError(f"{env.source}: {e}") from None
 
 
+_SOLVED: dict = {}           # environment -> (times, plan points): a study's runs of one task share one IK
+_SOLVED_MAX = 32
+
+
 def path_plan_points(env: schema.Environment) -> tuple[np.ndarray, np.ndarray]:
-    """The plan times (s) and the IK's plan points (joints, points) in degrees along the path."""
+    """The plan times (s) and the IK's plan points (joints, points) in degrees along the path.
+
+    Kept per process for the last few environments (they are frozen and hashable): the IK is
+    deterministic, and a worker running many runs of one task otherwise solved it, and printed its
+    progress, once per run.
+    """
+    try:
+        times, q = _SOLVED[env]
+        return times.copy(), q.copy()
+    except (KeyError, TypeError):
+        pass
     arm, path = task_of(env)
     times = path.plan_times()
     try:
-        return times, solve_ik(arm, env.robot.start_deg, path, env.ik, times).T
+        q = solve_ik(arm, env.robot.start_deg, path, env.ik, times).T
     except InputError as e:
         raise InputError(f"{env.source}: {e}") from None
+    try:
+        if len(_SOLVED) >= _SOLVED_MAX:
+            _SOLVED.pop(next(iter(_SOLVED)))
+        _SOLVED[env] = (times.copy(), q.copy())
+    except TypeError:                    # an environment that does not hash: not kept
+        pass
+    return times, q
 
 
 def plan_points(env: schema.Environment) -> np.ndarray:

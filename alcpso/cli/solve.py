@@ -92,7 +92,7 @@ def run(args) -> int:
     if args.rrd is not None:          # rerun is imported only here
         from ..recording import record_result
 
-        record_result(outputs["--rrd"], prob, result, env, rate_hz=rate)
+        record_result(args.rrd, prob, result, env, rate_hz=rate)
     deviation = None
     if env.robot is not None and env.path is not None:     # how far the tip strays from the path
         from ..accuracy import from_environment as path_deviation
