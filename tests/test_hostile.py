@@ -281,6 +281,16 @@ def test_huge_counts_are_refused_before_work():
     one_line(p.returncode, p.stderr, "--points: 100000000 points per scheme is more than the 100000 allowed")
 
 
+def test_plan_points_and_particles_are_checked_against_memory(tmp_path, capsys):
+    line = (ROOT / "alcpso" / "data" / "problems" / "planar4_line.toml").read_text()
+    big = write_env(tmp_path, line.replace("plan_points = 9", "plan_points = 100000000"), "big.toml")
+    one_line(*run(capsys, "ik", "--env", big)[::2], "[path] plan_points: 100000000 plan points would need")
+    swarm = ENV.read_text().replace("particles = 40", "particles = 900000000", 1)
+    big = write_env(tmp_path, swarm, "swarm.toml")
+    one_line(*run(capsys, "solve", "--env", big, "--method", "alcpso", "--kt", "1")[::2],
+             "[alcpso] particles: 900000000 particles would need")
+
+
 def _silent_listener():
     s = socket.socket()
     s.bind(("127.0.0.1", 0))

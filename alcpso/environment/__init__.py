@@ -137,6 +137,11 @@ def from_dict(raw: dict[str, Any], defaults: dict[str, Any] | None = None, sourc
     if robot is not None and robot.joints != joints:
         raise InputError(f"{where}: [waypoints] joints_deg has {joints} rows but [robot] has "
                          f"{robot.joints} links")
+    if path is not None:             # the IK's output and the problem's arrays, before the IK runs
+        from ..files import check_count
+        from ..schema.task import MAX_COUNT
+
+        check_count(path.plan_points, f"{where}: [path] plan_points", 512 * joints, MAX_COUNT, "plan points")
     settings["ik"] = fit_ik(where, settings["ik"], raw.get("ik", {}), robot)
     return Environment(waypoints=waypoints, limits=_limits(where, raw["limits"], joints),
                        objective=_objective(where, raw["objective"]), robot=robot, path=path,

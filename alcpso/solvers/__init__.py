@@ -55,6 +55,7 @@ def solve(problem: TimeJerkProblem, method: str | None = None, env: Environment 
                          f"got {type(env).__name__} {env!r:.60}")
     method = DEFAULT_METHOD if method is None else method
     seed = env.seeds.default if seed is None else check_seed(seed)
+    _check_memory(problem, method, env)
     if method == "recommended":
         from .recommended import recommended
         return recommended(problem, env.recommended, env.sqp, seed=seed)
@@ -71,3 +72,27 @@ def solve(problem: TimeJerkProblem, method: str | None = None, env: Environment 
         from .sqp import multistart
         return multistart(problem, env.sqp, seed=seed)
     raise InputError(f"unknown method {method!r} (choose one of {', '.join(METHODS)})")
+
+
+def _check_memory(problem: TimeJerkProblem, method: str, env: Environment) -> None:
+    """The chosen method's counts against the memory at hand, before it allocates (InputError naming the key).
+
+    A swarm holds a few (particles, joints, knots) arrays per step; SLSQP holds, per start, the
+    constraint Jacobian of the unrolled constraints, about 6 joints (n + 2) rows by n columns.
+    """
+    from ..files import check_count
+    from ..schema.task import MAX_COUNT
+
+    n, joints = problem.intervals, problem.joints
+    row = 8 * joints * (n + 2)
+    jacobian = 8 * 6 * joints * (n + 2) * n * 2
+    where = env.source
+    if method in ("alcpso", "penalty"):
+        count = getattr(env, method).particles
+        check_count(count, f"{where}: [{method}] particles", 32 * row, MAX_COUNT, "particles")
+    if method in ("sqp", "multistart"):
+        check_count(1 if method == "sqp" else env.sqp.starts, f"{where}: [sqp] starts", jacobian, MAX_COUNT,
+                    "starts")
+    if method == "recommended":
+        check_count(env.recommended.pool, f"{where}: [recommended] pool", 32 * row, MAX_COUNT, "points")
+        check_count(env.recommended.polish, f"{where}: [recommended] polish", jacobian, MAX_COUNT, "starts")
