@@ -211,31 +211,43 @@ def folder_lock(folder: str | os.PathLike, what: str = "out", command: str = "al
     Two runs writing one folder would each write the files from their own rows or list, and the last
     one to finish would silently drop the other's work; so the second is refused with one line naming
     the folder (InputError naming ``what``). The lock is the kernel's (``flock``), so a run killed
-    outright releases it; the file stays, empty, and is ours. The folder must exist.
+    outright releases it (its empty file stays until the next run); a run that ends removes the file,
+    while it still holds it. The folder must exist.
     """
     import fcntl
 
     folder = Path(folder)
     path = folder / LOCK
-    try:
-        st = os.lstat(path)
-    except FileNotFoundError:
-        st = None
-    if st is not None and not stat.S_ISREG(st.st_mode):
-        raise InputError(f"{what} {folder}: {LOCK} is not a plain file (a symlink?); move it away")
-    try:
-        fd = os.open(path, os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0),
-                     0o644)
-    except OSError as e:
-        raise InputError(f"{what} {folder}: cannot make the lock file {LOCK} ({e.strerror})") from None
-    try:
+    while True:
+        try:
+            st = os.lstat(path)
+        except FileNotFoundError:
+            st = None
+        if st is not None and not stat.S_ISREG(st.st_mode):
+            raise InputError(f"{what} {folder}: {LOCK} is not a plain file (a symlink?); move it away")
+        try:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0),
+                         0o644)
+        except OSError as e:
+            raise InputError(f"{what} {folder}: cannot make the lock file {LOCK} ({e.strerror})") from None
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
+            os.close(fd)
             raise InputError(f"{what} {folder}: another {command} run is writing into this folder (it holds "
                              f"{LOCK}); wait for it to finish or choose another folder") from None
+        try:                          # the holder before us removes the file on its way out: lock the one there
+            same = os.stat(path).st_ino == os.fstat(fd).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        os.close(fd)
+    try:
         yield folder
     finally:
+        with contextlib.suppress(OSError):
+            os.unlink(path)           # still held: a run that opened it meanwhile sees it gone and retries
         os.close(fd)                  # releases the lock
 
 

@@ -444,3 +444,18 @@ def test_docs_robots_does_not_call_sqp_multistart():
     text = (ROOT / "docs" / "robots.md").read_text()
     assert "`--method sqp` (multi-start" not in text
 
+
+
+def test_the_folder_lock_is_exclusive_removed_at_the_end_and_taken_over_when_stale(tmp_path):
+    with files.folder_lock(tmp_path):
+        with pytest.raises(InputError, match="another alcpso run is writing into this folder"):
+            with files.folder_lock(tmp_path):
+                pass
+    assert not (tmp_path / files.LOCK).exists()
+    (tmp_path / files.LOCK).write_text("")          # left by a run that was killed outright
+    with files.folder_lock(tmp_path):
+        pass
+    (tmp_path / files.LOCK).symlink_to(tmp_path / "elsewhere")
+    with pytest.raises(InputError, match="is not a plain file"):
+        with files.folder_lock(tmp_path):
+            pass
