@@ -15,7 +15,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "alcpso"
 LAYERS = (
     ("base", ("errors", "resources", "files")),
     ("schema", ("schema",)),
-    ("models", ("spline", "trajectory", "robot", "paths", "samples")),
+    ("models", ("spline", "trajectory", "robot", "urdf", "paths", "samples")),
     ("task", ("environment", "ik", "accuracy", "problem", "paper", "problems")),
     ("solvers", ("solvers",)),
     ("services", ("pareto", "study", "controllers", "peers", "recording", "rerun_private", "report")),

@@ -11,8 +11,8 @@ from pathlib import Path as FilePath
 from typing import Any
 
 from ..errors import InputError
-from ..robot import urdf_chain
 from ..schema import IKSettings, Robot
+from ..urdf import urdf_chain
 from .values import variant, vector
 
 ORIENTATION_WEIGHT = 1e6        # default task weight of an orientation row, mm²/rad²

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..robot import read_urdf
+from ..urdf import read_urdf
 
 DEFAULT_COLOR = (170, 170, 170, 255)
 MESH_SUFFIXES = (".stl", ".obj", ".glb", ".gltf")
