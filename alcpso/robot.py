@@ -16,11 +16,13 @@ the cumulative sums c_k = q_1 + ... + q_k, as in the paper's Figure 1.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from . import schema
 from .errors import InputError
+from .urdf import _chain, read_urdf
 
 
 @dataclass(frozen=True)
@@ -177,73 +179,6 @@ class DHArm:
         return self._geometric(q)[1]
 
 
-def urdf_chain(path, base_link: str, tip_link: str) -> list[str]:
-    """The movable joints from ``base_link`` to ``tip_link`` of a URDF file, base first.
-
-    Read with the standard library, so that an environment is checked without Pinocchio; raises
-    ValueError naming what is wrong (file missing or malformed, link absent, no chain, a joint that is
-    not revolute).
-
-    Parameters
-    ----------
-    path : str or Path
-        The URDF file.
-    base_link, tip_link : str
-        The chain's ends.
-
-    Returns
-    -------
-    list of str
-        The names of the revolute and continuous joints, base first.
-
-    Examples
-    --------
-    >>> from alcpso import resources
-    >>> urdf_chain(resources.data("robots", "ur5.urdf"), "base_link", "tool0")[:2]
-    ['shoulder_pan_joint', 'shoulder_lift_joint']
-    """
-    import xml.etree.ElementTree as ET
-    from pathlib import Path
-
-    path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"file not found: {path}")
-    try:
-        root = ET.parse(path).getroot()
-    except ET.ParseError as e:
-        raise ValueError(f"{path.name} is not well-formed XML: {e}") from None
-    if root.tag != "robot":
-        raise ValueError(f"{path.name}: the root element is <{root.tag}>, a URDF file has <robot>")
-    links = {link.get("name") for link in root.findall("link")}
-    for label, name in (("base_link", base_link), ("tip_link", tip_link)):
-        if name not in links:
-            raise ValueError(f"{path.name} has no link {name!r} ({label}); "
-                             f"its links: {', '.join(sorted(map(str, links)))}")
-    parent_of = {}
-    for j in root.findall("joint"):
-        parent, child = j.find("parent"), j.find("child")
-        if parent is None or child is None:
-            raise ValueError(f"{path.name}: joint {j.get('name')!r} lacks <parent> or <child>")
-        parent_of[child.get("link")] = (parent.get("link"), j)
-    chain, link = [], tip_link
-    while link != base_link:
-        if link not in parent_of:
-            raise ValueError(f"{path.name}: {tip_link!r} does not descend from {base_link!r}")
-        link, joint = parent_of[link]
-        chain.append(joint)
-    names = []
-    for j in reversed(chain):
-        kind = j.get("type")
-        if kind in ("revolute", "continuous"):
-            names.append(j.get("name"))
-        elif kind != "fixed":
-            raise ValueError(f"{path.name}: joint {j.get('name')!r} is {kind}; only revolute, continuous and "
-                             "fixed joints are supported")
-    if not names:
-        raise ValueError(f"{path.name}: no revolute joint between {base_link!r} and {tip_link!r}")
-    return names
-
-
 _MM = np.array([[1.0, 1.0, 1.0, 1000.0]] * 3 + [[0.0, 0.0, 0.0, 1.0]])     # a placement's metres to mm
 
 
@@ -262,11 +197,16 @@ class URDFArm:
             raise InputError('[robot] model = "urdf" needs Pinocchio: pip install "alcpso[robots]"') from None
         self.path, self.base_link, self.tip_link = str(path), base_link, tip_link
         try:
-            names = urdf_chain(path, base_link, tip_link)
-        except ValueError as e:
+            urdf = read_urdf(path)
+            names = _chain(urdf, Path(path), base_link, tip_link)
+            xml = urdf.data.decode("utf-8")
+        except (ValueError, UnicodeDecodeError) as e:
             raise InputError(f"[robot] urdf: {e}") from None
         self._pin = pin
-        self.model = pin.buildModelFromUrdf(self.path)
+        try:
+            self.model = pin.buildModelFromXML(xml)          # the bytes checked above, not the path again
+        except (ValueError, RuntimeError) as e:
+            raise InputError(f"[robot] urdf {self.path}: Pinocchio refused it ({' '.join(str(e).split())})") from None
         self.data = self.model.createData()
         ids = [self.model.getJointId(n) for n in names]
         self._iq = [self.model.joints[i].idx_q for i in ids]

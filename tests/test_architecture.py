@@ -15,7 +15,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "alcpso"
 LAYERS = (
     ("base", ("errors", "resources", "files")),
     ("schema", ("schema",)),
-    ("models", ("spline", "trajectory", "robot", "dynamics", "paths", "samples")),
+    ("models", ("spline", "trajectory", "robot", "urdf", "dynamics", "paths", "samples")),
     ("task", ("environment", "ik", "accuracy", "problem", "torques", "paper", "problems")),
     ("solvers", ("solvers",)),
     ("services", ("pareto", "study", "controllers", "peers", "recording", "rerun_private", "report",

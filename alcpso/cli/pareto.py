@@ -9,7 +9,7 @@ from .. import pareto
 from ..errors import InputError
 from ..files import target
 from ..study import processes
-from .common import EXIT_OK, add_env, environment, table, to_json
+from .common import EXIT_OK, add_env, environment, plain_int, table, to_json
 
 
 def _method(text: str) -> str:
@@ -23,30 +23,44 @@ def _method(text: str) -> str:
 def add_parser(sub) -> None:
     p = sub.add_parser("pareto", help="the time-jerk Pareto front (weighted sums and epsilon-constraints) "
                        "into DIR/front.csv")
-    p.add_argument("--points", type=int, default=pareto.DEFAULT_POINTS, metavar="N",
+    p.add_argument("--points", type=plain_int, default=pareto.DEFAULT_POINTS, metavar="N",
                    help="points of each scheme: N weightings K_T in [0, 1] and N time limits "
                         f"(default {pareto.DEFAULT_POINTS})")
     p.add_argument("--method", type=_method, choices=pareto.METHODS, default="sqp", metavar="M",
                    help=f"solver of each point: {', '.join(pareto.METHODS)} (default sqp: SLSQP from starts "
                         "built from the front's two ends)")
     p.add_argument("--out", default="pareto", metavar="DIR", help="output folder (default: pareto)")
-    p.add_argument("--seed", type=int, help="seed of every random choice (default: [seeds] default)")
-    p.add_argument("--workers", type=int, metavar="W", help="processes (default: one per core; 1: this one)")
+    p.add_argument("--seed", type=plain_int, help="seed of every random choice (default: [seeds] default)")
+    p.add_argument("--workers", type=plain_int, metavar="W", help="processes (default: one per core; 1: this one)")
     add_env(p, json_help="print a JSON summary instead of the table")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
+    from ..environment import check_seed
+    from ..files import check_ours, folder_lock, record_ours
+
     env = environment(args)
-    out = target(Path(args.out) / "front.csv", "--out")      # checked before the front is computed
+    folder = Path(args.out)
+    out = target(folder / "front.csv", "--out")             # checked before the front is computed
     pareto.check_points(args.points, "--points")
     pareto.check_method(args.method, "--method")
+    if args.seed is not None:
+        check_seed(args.seed, "--seed")
     if args.workers is not None and args.workers < 1:
         raise InputError(f"--workers must be at least 1, got {args.workers}")
-    with processes(args.workers) as pmap:
-        df = pareto.front(env, points=args.points, method=args.method, map=pmap, seed=args.seed)
+    check_ours(folder, "front.csv", "--out", "alcpso pareto")   # a user's own front.csv is never replaced
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise InputError(f"--out {folder}: cannot create the folder ({e.strerror})") from None
+    with folder_lock(folder, "--out", "alcpso pareto"):
+        check_ours(folder, "front.csv", "--out", "alcpso pareto")   # again, now that it is ours to write
+        with processes(args.workers) as pmap:
+            df = pareto.front(env, points=args.points, method=args.method, map=pmap, seed=args.seed)
+        written = pareto.write_front(df, out.path)
+        record_ours(folder, "front.csv")
     front = pareto.nondominated(df)
-    written = pareto.write_front(df, out.path)
     if args.json:
         print(to_json({"front": str(written), "points": len(front), "computed": len(df),
                        "infeasible": int((~df["feasible"]).sum()), "minimum_time": df.attrs["t_min"],
