@@ -132,3 +132,70 @@ def from_environment(env, trajectory, *, rate_hz: float = DEFAULT_RATE_HZ) -> De
     arm = robot.from_environment(env.robot)
     start_tip = arm.forward(np.deg2rad(np.asarray(env.robot.start_deg)))
     return path_deviation(trajectory, arm, paths.from_environment(env.path, start_tip), rate_hz=rate_hz)
+
+
+@dataclass(frozen=True)
+class OrientationDeviation:
+    """How far the tool's orientation strays from the orientation held (``[ik] task = "pose"``),
+    sampled at ``rate_hz``: the angle of the rotation from the held orientation to the tool's, degrees."""
+
+    max_deg: float
+    rms_deg: float
+    t_max_s: float
+    between: tuple[int, int]
+    rate_hz: float
+    times: np.ndarray       # (T,) s
+    angle_deg: np.ndarray   # (T,)
+
+    def summary(self) -> dict[str, float]:
+        """What ``alcpso solve --json`` reports as ``orientation_deviation_deg``."""
+        return {"max": self.max_deg, "rms": self.rms_deg}
+
+
+def rotation_angle_deg(R, R_d) -> np.ndarray:
+    """The angle (...,) in degrees of the rotation taking R_d to R: 3 x 3 matrices, or planar angles
+    (..., 1) in radians (the difference, wrapped to [0, 180])."""
+    R, R_d = np.asarray(R, dtype=float), np.asarray(R_d, dtype=float)
+    if R.shape[-1] == 1:
+        return np.abs(np.rad2deg(np.angle(np.exp(1j * (R[..., 0] - R_d[..., 0])))))
+    # atan2 of |skew part| and trace - 1 keeps the small angles accurate (arccos loses them)
+    M = R @ np.swapaxes(R_d, -1, -2)
+    w = np.stack([M[..., 2, 1] - M[..., 1, 2], M[..., 0, 2] - M[..., 2, 0], M[..., 1, 0] - M[..., 0, 1]], axis=-1)
+    return np.rad2deg(np.arctan2(np.linalg.norm(w, axis=-1), np.trace(M, axis1=-2, axis2=-1) - 1.0))
+
+
+def orientation_deviation(trajectory, arm, held_deg, *, rate_hz: float = DEFAULT_RATE_HZ) -> OrientationDeviation:
+    """Sample ``trajectory`` at ``rate_hz`` and measure the tool's rotation from the orientation at
+    the configuration ``held_deg`` (the IK's start: what ``task = "pose"`` holds).
+
+    Parameters
+    ----------
+    trajectory : alcpso.trajectory.Trajectory
+    arm : PlanarArm, DHArm or URDFArm
+    held_deg : array_like (joints,)
+        The configuration whose tool orientation is held, degrees (the first plan point).
+    rate_hz : float
+
+    Returns
+    -------
+    OrientationDeviation
+
+    Examples
+    --------
+    >>> from alcpso import environment, problem, robot
+    >>> env = environment.load()
+    >>> prob = problem.TimeJerkProblem.from_environment(env)
+    >>> d = orientation_deviation(prob.trajectory(prob.uniform_start()), robot.from_environment(env.robot),
+    ...                           prob.waypoints[:, 0])
+    >>> d.max_deg > 0
+    True
+    """
+    times, samples = trajectory.sample(rate_hz)
+    R_d = arm.orientation(np.deg2rad(np.asarray(held_deg, dtype=float)))
+    angle = rotation_angle_deg(arm.orientation(np.deg2rad(samples["position"])), R_d)
+    k = int(np.argmax(angle))
+    plan_t = plan_point_times(trajectory)
+    seg = int(np.clip(np.searchsorted(plan_t, times[k], side="right"), 1, plan_t.size - 1))
+    return OrientationDeviation(max_deg=float(angle[k]), rms_deg=float(np.sqrt(np.mean(angle ** 2))),
+                                t_max_s=float(times[k]), between=(seg, seg + 1), rate_hz=float(rate_hz),
+                                times=times, angle_deg=angle)

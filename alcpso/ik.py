@@ -308,10 +308,19 @@ def task_of(env: schema.Environment):
         raise InputError(f"{env.source}: {e}") from None
 
 
-def path_plan_points(env: schema.Environment) -> tuple[np.ndarray, np.ndarray]:
-    """The plan times (s) and the IK's plan points (joints, points) in degrees along the path."""
+def path_plan_points(env: schema.Environment, parameters=None) -> tuple[np.ndarray, np.ndarray]:
+    """The plan times (s) and the IK's plan points (joints, points) in degrees along the path.
+
+    ``parameters`` (increasing values of the path parameter u, both ends included) places the plan
+    points there instead of equally spaced: the refinement of ``alcpso.tolerance``. The integration's
+    steps do not depend on the times it is read at, so a point keeps its joints when others are added.
+    """
     arm, path = task_of(env)
-    times = path.plan_times()
+    if parameters is None:
+        times = path.plan_times()
+    else:
+        times = path.times_at(np.asarray(parameters, dtype=float))
+        times[0], times[-1] = 0.0, path.duration
     try:
         return times, solve_ik(arm, env.robot.start_deg, path, env.ik, times).T
     except InputError as e:

@@ -12,14 +12,16 @@ from __future__ import annotations
 
 import numbers
 import tomllib
-from dataclasses import fields
+from dataclasses import fields, replace
 from pathlib import Path as FilePath
 from typing import Any
 
 from .. import paths, resources
 from ..errors import InputError
 from ..schema import (
+    DEFAULT_MAX_PLAN_POINTS,
     MAX_MAGNITUDE,
+    MAX_PLAN_POINTS,
     MIN_H,
     MIN_TOTAL_TIME,
     ALCPSOSettings,
@@ -138,6 +140,8 @@ def from_dict(raw: dict[str, Any], defaults: dict[str, Any] | None = None, sourc
         raise InputError(f"{where}: [waypoints] joints_deg has {joints} rows but [robot] has "
                          f"{robot.joints} links")
     settings["ik"] = fit_ik(where, settings["ik"], raw.get("ik", {}), robot)
+    if path is not None:
+        path = check_tolerance(where, path, settings["ik"], waypoints)
     return Environment(waypoints=waypoints, limits=_limits(where, raw["limits"], joints),
                        objective=_objective(where, raw["objective"]), robot=robot, path=path,
                        file=file, overrides=overrides, label=source, **settings)
@@ -181,11 +185,13 @@ def _check_settings(where: str, settings: dict[str, Any]) -> None:
                              "needs phi = c1 + c2 > 4)")
 
 
+_TOLERANCE_KEYS = ("deviation_mm", "max_plan_points", "orientation_deviation_deg")
 _PATH_KEYS = {"circle": ("center_mm", "radius_mm", "start_angle_deg", "normal", "turn_deg", "ramp_deg",
-                         "ramp_time_s", "plan_points"),
-              "line": ("start_mm", "end_mm", "ramp_mm", "ramp_time_s", "plan_points"),
-              "polyline": ("points_mm", "ramp_mm", "ramp_time_s", "plan_points")}
-_OPTIONAL = ("start_angle_deg", "normal")
+                         "ramp_time_s", "plan_points", *_TOLERANCE_KEYS),
+              "line": ("start_mm", "end_mm", "ramp_mm", "ramp_time_s", "plan_points", *_TOLERANCE_KEYS),
+              "polyline": ("points_mm", "ramp_mm", "ramp_time_s", "plan_points", "corner_radius_mm",
+                           *_TOLERANCE_KEYS)}
+_OPTIONAL = ("start_angle_deg", "normal", "corner_radius_mm", *_TOLERANCE_KEYS)
 
 
 def _path(where: str, t: dict[str, Any]) -> Path | Segments:
@@ -195,9 +201,78 @@ def _path(where: str, t: dict[str, Any]) -> Path | Segments:
     ramp_time = number(where, "path", "ramp_time_s", t["ramp_time_s"], positive=True)
     if ramp_time < MIN_H:
         raise InputError(f"{where}: [path] ramp_time_s must be at least {MIN_H:g} s, got {ramp_time:g}")
-    if kind != "circle":
-        return _segments(where, t, kind, ramp_time, plan)
-    return _circle(where, t, ramp_time, plan)
+    p = _segments(where, t, kind, ramp_time, plan) if kind != "circle" else _circle(where, t, ramp_time, plan)
+    opt = {}
+    for key in ("deviation_mm", "orientation_deviation_deg"):
+        if key in t:
+            opt[key] = number(where, "path", key, t[key], positive=True)
+    if "max_plan_points" in t:
+        opt["max_plan_points"] = integer(where, "path", "max_plan_points", t["max_plan_points"], minimum=2)
+    return replace(p, **opt)
+
+
+def check_tolerance(where: str, path: Path | Segments, ik: IKSettings, waypoints: Waypoints,
+                    label: str = "[path] deviation_mm") -> Path | Segments:
+    """The tolerance keys of [path] checked against each other and the task; ``max_plan_points``
+    filled in when a tolerance is given. ``label`` is what a bad ``deviation_mm`` is called."""
+    d, o = path.deviation_mm, path.orientation_deviation_deg
+    if d is not None and not (isinstance(d, numbers.Real) and 0 < d < float("inf")):
+        raise InputError(f"{where}: {label} must be a finite number > 0, got {d!r}")
+    if d is None and o is None:
+        if path.max_plan_points is not None:
+            raise InputError(f"{where}: [path] max_plan_points goes with deviation_mm (the budget of the "
+                             "plan points added to meet it)")
+        return path
+    what = label if d is not None else "[path] orientation_deviation_deg"
+    if waypoints.source == "table":
+        raise InputError(f"{where}: {what} needs [waypoints] source = \"ik\": with source = \"table\" "
+                         "the plan points are given and there is no path to add plan points along")
+    if d is not None and d < ik.tolerance_mm:
+        raise InputError(f"{where}: {label} = {d:g} mm cannot be met: it is below [ik] tolerance_mm = "
+                         f"{ik.tolerance_mm:g} mm, the error the IK's own plan points are allowed (lower "
+                         "tolerance_mm to at most deviation_mm)")
+    if o is not None and ik.task != "pose":
+        raise InputError(f"{where}: [path] orientation_deviation_deg needs [ik] task = \"pose\" (with "
+                         "task = \"position\" the tool's orientation is not held)")
+    most = DEFAULT_MAX_PLAN_POINTS if path.max_plan_points is None else path.max_plan_points
+    most = max(most, path.plan_points) if path.max_plan_points is None else most
+    if most < path.plan_points:
+        raise InputError(f"{where}: [path] max_plan_points ({most}) must be at least plan_points "
+                         f"({path.plan_points}), where the refinement starts")
+    if most > MAX_PLAN_POINTS:
+        raise InputError(f"{where}: [path] max_plan_points must be at most {MAX_PLAN_POINTS} (the solver's "
+                         f"problem grows with it and T_m / n must stay above {MIN_H:g} s), got {most}")
+    return replace(path, max_plan_points=most)
+
+
+def with_deviation(env: Environment, deviation_mm: float, label: str = "deviation_mm") -> Environment:
+    """``env`` with ``[path] deviation_mm`` replaced (the CLI's override), checked as the file's is.
+
+    Parameters
+    ----------
+    env : Environment
+    deviation_mm : float
+        The tolerance, mm.
+    label : str
+        The name a bad value is reported under (the CLI passes its flag).
+
+    Returns
+    -------
+    Environment
+
+    Examples
+    --------
+    >>> env = with_deviation(load(), 0.5)
+    >>> env.path.deviation_mm, env.path.max_plan_points
+    (0.5, 400)
+    """
+    if env.robot is None or env.path is None:
+        raise InputError(f"{env.source}: {label} needs a task with [robot] and [path] (a tool on a path); "
+                         "this one has plan points only")
+    if isinstance(deviation_mm, bool) or not isinstance(deviation_mm, numbers.Real):
+        raise InputError(f"{label} must be a finite number > 0, got {deviation_mm!r}")
+    path = replace(env.path, deviation_mm=float(deviation_mm))
+    return env.with_changes(path=check_tolerance(env.source, path, env.ik, env.waypoints, label))
 
 
 def _geometry(where: str, rule, *args) -> None:
@@ -230,8 +305,12 @@ def _segments(where: str, t: dict[str, Any], kind: str, ramp_time: float, plan: 
             f"points_mm[{i}] and points_mm[{i + 1}] are equal"
         raise InputError(f"{where}: [path] {what}: a segment of zero length")
     ramp = number(where, "path", "ramp_mm", t["ramp_mm"], positive=True)
-    _geometry(where, paths.check_segment_ramps, ramp, float(paths.arc_lengths(points)[-1]))
-    return Segments(kind, points, ramp, ramp_time, plan)
+    radius = number(where, "path", "corner_radius_mm", t.get("corner_radius_mm", 0.0), nonnegative=True)
+    _geometry(where, paths.check_corner_radius, points, radius)
+    length = float(paths.Polyline(points, ramp, ramp_time, plan, radius).length_mm) if radius > 0 else \
+        float(paths.arc_lengths(points)[-1])
+    _geometry(where, paths.check_segment_ramps, ramp, length)
+    return Segments(kind, points, ramp, ramp_time, plan, corner_radius_mm=radius)
 
 
 def _circle(where: str, t: dict[str, Any], ramp_time: float, plan: int) -> Path:

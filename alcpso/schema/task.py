@@ -12,6 +12,10 @@ MAX_MAGNITUDE = 1e12
 MIN_H = 1e-6           # s; the shortest interval an h may have
 MIN_TOTAL_TIME = 1e-3  # s; T_m (so that T_m / n stays above MIN_H for up to 1000 intervals)
 MAX_COUNT = 10**9      # whole numbers: particles, iterations, plan points, seeds
+# A refined path's plan points: its spline has plan points + 1 intervals, and T_m / n >= MIN_H holds up
+# to 1000 intervals (MIN_TOTAL_TIME); SLSQP's dense matrices stay within memory (~1000 variables).
+MAX_PLAN_POINTS = 999
+DEFAULT_MAX_PLAN_POINTS = 400
 
 
 @dataclass(frozen=True)
@@ -76,6 +80,15 @@ class Path:
         Plan points along the path, both ends included (at least 2).
     normal : tuple of 3 float, optional
         Axis of a circle in space (counter-clockwise about it); None in the plane.
+    deviation_mm : float or None
+        Optional tolerance: plan points are added (``alcpso.tolerance``) until the tool, sampled at
+        1 kHz, stays within this distance of the path; None keeps ``plan_points`` as given.
+    max_plan_points : int or None
+        The most plan points the refinement may use (default ``DEFAULT_MAX_PLAN_POINTS``; at least
+        ``plan_points``, at most ``MAX_PLAN_POINTS``).
+    orientation_deviation_deg : float or None
+        With ``[ik] task = "pose"``: a tolerance on how far the tool's orientation strays from the held
+        one between plan points, degrees; None: reported, not refined on.
     """
 
     center_mm: tuple[float, ...]
@@ -86,6 +99,9 @@ class Path:
     ramp_time_s: float
     plan_points: int = field(metadata={"minimum": 2})
     normal: tuple[float, float, float] | None = None
+    deviation_mm: float | None = None
+    max_plan_points: int | None = field(default=None, metadata={"minimum": 2})
+    orientation_deviation_deg: float | None = None
 
     kind = "circle"
 
@@ -111,6 +127,19 @@ class Segments:
         Duration of each ramp, s.
     plan_points : int
         Plan points along the path, both ends included (at least 2).
+    corner_radius_mm : float
+        Each inner corner is blended by a circular arc of this radius, tangent to both segments
+        (0: sharp corners). The path the tool must follow, and ``deviation_mm`` is measured from, is
+        the blended one.
+    deviation_mm : float or None
+        Optional tolerance: plan points are added (``alcpso.tolerance``) until the tool, sampled at
+        1 kHz, stays within this distance of the path; None keeps ``plan_points`` as given.
+    max_plan_points : int or None
+        The most plan points the refinement may use (default ``DEFAULT_MAX_PLAN_POINTS``; at least
+        ``plan_points``, at most ``MAX_PLAN_POINTS``).
+    orientation_deviation_deg : float or None
+        With ``[ik] task = "pose"``: a tolerance on how far the tool's orientation strays from the held
+        one between plan points, degrees; None: reported, not refined on.
     """
 
     kind: str
@@ -118,6 +147,10 @@ class Segments:
     ramp_mm: float
     ramp_time_s: float
     plan_points: int = field(metadata={"minimum": 2})
+    corner_radius_mm: float = field(default=0.0, metadata={"sign": "nonnegative"})
+    deviation_mm: float | None = None
+    max_plan_points: int | None = field(default=None, metadata={"minimum": 2})
+    orientation_deviation_deg: float | None = None
 
     @property
     def dimension(self) -> int:

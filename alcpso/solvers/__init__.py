@@ -19,7 +19,7 @@ __all__ = ["DEFAULT_METHOD", "METHODS", "FEASIBILITY_TOL", "History", "Result", 
 
 
 def solve(problem: TimeJerkProblem, method: str | None = None, env: Environment | None = None,
-          seed: int | None = None) -> Result:
+          seed: int | None = None, x0=None) -> Result:
     """Run ``method`` with the settings of ``env``; the run is a pure function of problem, settings and seed.
 
     Parameters
@@ -34,6 +34,9 @@ def solve(problem: TimeJerkProblem, method: str | None = None, env: Environment 
         Where the solver settings come from (default: the embedded environment).
     seed : int, optional
         A whole number >= 0 that fixes every random choice (default: ``env.seeds.default``).
+    x0 : array_like (n,), optional
+        A warm start (an h of this problem) for "recommended" (one more SLSQP start, besides its own)
+        and "sqp" (instead of the uniform start); the other methods do not take one.
 
     Returns
     -------
@@ -55,9 +58,11 @@ def solve(problem: TimeJerkProblem, method: str | None = None, env: Environment 
                          f"got {type(env).__name__} {env!r:.60}")
     method = DEFAULT_METHOD if method is None else method
     seed = env.seeds.default if seed is None else check_seed(seed)
+    if x0 is not None and method not in ("recommended", "sqp"):
+        raise InputError(f"x0 (a warm start) is taken by the methods recommended and sqp, not {method!r}")
     if method == "recommended":
         from .recommended import recommended
-        return recommended(problem, env.recommended, env.sqp, seed=seed)
+        return recommended(problem, env.recommended, env.sqp, seed=seed, x0=x0)
     if method == "alcpso":
         from .alcpso import alcpso
         return alcpso(problem, env.alcpso, seed=seed)
@@ -66,7 +71,7 @@ def solve(problem: TimeJerkProblem, method: str | None = None, env: Environment 
         return interior_penalty(problem, env.penalty, seed=seed)
     if method == "sqp":
         from .sqp import sqp
-        return sqp(problem, env.sqp)
+        return sqp(problem, env.sqp, x0=x0)
     if method == "multistart":
         from .sqp import multistart
         return multistart(problem, env.sqp, seed=seed)

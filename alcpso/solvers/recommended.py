@@ -60,7 +60,7 @@ def distinct_best(H: np.ndarray, key: np.ndarray, count: int, distinct: float) -
 
 
 def recommended(problem: TimeJerkProblem, settings: RecommendedSettings, sqp_settings: SQPSettings,
-                seed: int) -> Result:
+                seed: int, x0=None) -> Result:
     """The recommended solver; a pure function of problem, settings and seed.
 
     Parameters
@@ -72,6 +72,9 @@ def recommended(problem: TimeJerkProblem, settings: RecommendedSettings, sqp_set
         The environment's ``[sqp]`` section (SLSQP's maxiter, ftol, gradient, screening, bounds).
     seed : int
         Seed of the feasible pool.
+    x0 : array_like (n,), optional
+        A warm start (a refined plan's previous h, interpolated): one more SLSQP start, run in the
+        same lockstep batch; without it the result is bit for bit what it was.
 
     Returns
     -------
@@ -97,6 +100,8 @@ def recommended(problem: TimeJerkProblem, settings: RecommendedSettings, sqp_set
     key = np.where(e.max_violation <= FEASIBILITY_TOL, e.objective, np.inf)
     picks = distinct_best(pool, key, polish_count(settings, problem.intervals), settings.distinct)
     starts = [problem.uniform_start()] + [pool[i] for i in picks]
+    if x0 is not None:
+        starts.append(problem.check_h(x0)[0])
     with threadpool_limits(limits=1, user_api="blas"):   # see sqp.sqp: bit-for-bit repeatable
         runs = run_starts(problem, sqp_settings, np.array(starts))
     ex = problem.evaluate(np.array([r.x for r in runs]))
