@@ -199,3 +199,33 @@ def orientation_deviation(trajectory, arm, held_deg, *, rate_hz: float = DEFAULT
     return OrientationDeviation(max_deg=float(angle[k]), rms_deg=float(np.sqrt(np.mean(angle ** 2))),
                                 t_max_s=float(times[k]), between=(seg, seg + 1), rate_hz=float(rate_hz),
                                 times=times, angle_deg=angle)
+
+
+def orientation_from_environment(env, problem, h=None, *, rate_hz: float = DEFAULT_RATE_HZ):
+    """The orientation deviation of ``problem``'s trajectory at ``h`` when ``[ik] task = "pose"``
+    holds the tool's orientation along a path; None otherwise.
+
+    Parameters
+    ----------
+    env : alcpso.schema.Environment
+    problem : alcpso.problem.TimeJerkProblem
+    h : array_like, optional
+        Default: the problem's uniform start.
+    rate_hz : float
+
+    Returns
+    -------
+    OrientationDeviation or None
+
+    Examples
+    --------
+    >>> from alcpso import environment, problem
+    >>> env = environment.load()
+    >>> orientation_from_environment(env, problem.TimeJerkProblem.from_environment(env)) is None
+    True
+    """
+    if env.robot is None or env.path is None or env.ik.task != "pose" or env.waypoints.source != "ik":
+        return None
+    h = problem.uniform_start() if h is None else h
+    return orientation_deviation(problem.trajectory(h), robot.from_environment(env.robot), problem.waypoints[:, 0],
+                                 rate_hz=rate_hz)

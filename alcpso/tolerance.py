@@ -177,8 +177,8 @@ def refine(env, *, k_t: float | None = None, alpha: float | None = None, method:
 
     t0 = time.perf_counter()
     path = env.path
-    D, O = path.deviation_mm, path.orientation_deviation_deg
-    if D is None and O is None:
+    D, A = path.deviation_mm, path.orientation_deviation_deg
+    if D is None and A is None:
         raise InputError(f"{env.source}: refine needs [path] deviation_mm or orientation_deviation_deg")
     if placement not in PLACEMENTS:
         raise InputError(f"placement must be one of {', '.join(PLACEMENTS)}, got {placement!r}")
@@ -204,8 +204,8 @@ def refine(env, *, k_t: float | None = None, alpha: float | None = None, method:
         excess = np.zeros(u.size - 1)
         if D is not None:
             excess = np.maximum(excess, interval_excess(traj, dev.times, dev.distance_mm, D))
-        if O is not None:
-            excess = np.maximum(excess, interval_excess(traj, ori.times, ori.angle_deg, O))
+        if A is not None:
+            excess = np.maximum(excess, interval_excess(traj, ori.times, ori.angle_deg, A))
         rounds.append(Round(u.size, dev.max_mm, None if ori is None else ori.max_deg, result.total_time,
                             time.perf_counter() - tr))
         if progress is not None:

@@ -18,7 +18,7 @@ LAYERS = (
     ("models", ("spline", "trajectory", "robot", "paths", "samples")),
     ("task", ("environment", "ik", "accuracy", "problem", "paper", "problems")),
     ("solvers", ("solvers",)),
-    ("services", ("pareto", "study", "controllers", "peers", "recording", "rerun_private", "report")),
+    ("services", ("pareto", "study", "controllers", "peers", "recording", "rerun_private", "report", "tolerance")),
     ("interface", ("cli", "reproduce")),
 )
 

@@ -26,6 +26,8 @@ def add_parser(sub) -> None:
     p.add_argument("--rrd", metavar="OUT", help="write a rerun recording of the trajectory and the arm "
                    "(open it with: rerun OUT)")
     p.add_argument("--rate", type=float, metavar="HZ", help="sampling rate of --csv and --rrd (default 100 Hz)")
+    p.add_argument("--deviation-mm", type=float, metavar="D", help="add plan points until the tool stays within D "
+                   "mm of the path (overrides [path] deviation_mm; exit 3 if max_plan_points is reached first)")
     add_env(p)
     add_objective(p)
     p.set_defaults(func=run)
@@ -50,13 +52,28 @@ def write_csv(out, trajectory, rate_hz: float, limits):
     return check_samples(t, samples, limits)
 
 
+def _refining(env) -> bool:
+    return env.path is not None and (env.path.deviation_mm is not None or
+                                     env.path.orientation_deviation_deg is not None)
+
+
 def run(args) -> int:
-    from ..environment import check_seed
+    from types import SimpleNamespace
+
+    from ..environment import check_alpha, check_k_t, check_seed, with_deviation
     from ..files import STDOUT, target
     from ..solvers import solve
 
     env = environment(args)
-    prob = problem(env, args)
+    if args.deviation_mm is not None:
+        env = with_deviation(env, args.deviation_mm, "--deviation-mm")
+    refining = _refining(env)
+    if refining:         # the plan points come from the refinement: check the flags, solve nothing yet
+        k_t = None if args.kt is None else check_k_t(args.kt, "--kt")
+        alpha = None if args.alpha is None else check_alpha(args.alpha, "--alpha")
+        prob = SimpleNamespace(limits=env.limits, joints=env.joints)
+    else:
+        prob = problem(env, args)
     if args.seed is not None:
         check_seed(args.seed, "--seed")
     if args.rate is not None and not (math.isfinite(args.rate) and args.rate > 0):
@@ -73,8 +90,15 @@ def run(args) -> int:
     if outputs:
         check_samples(prob, rate)
     report = sys.stderr if STDOUT in (args.csv, args.rrd) else sys.stdout
+    refined = None
     with heartbeat(f"solve ({args.method or 'default'})"):
-        result = solve(prob, args.method, env, seed=args.seed)
+        if refining:
+            from ..tolerance import refine
+
+            refined = refine(env, k_t=k_t, alpha=alpha, method=args.method, seed=args.seed)
+            env, prob, result = refined.env, refined.problem, refined.result
+        else:
+            result = solve(prob, args.method, env, seed=args.seed)
     csv_check = None
     if args.csv is not None:
         csv_check = write_csv(args.csv, prob.trajectory(result.h), rate, env.limits)
@@ -82,15 +106,26 @@ def run(args) -> int:
         from ..recording import record_result
 
         record_result(args.rrd, prob, result, env, rate_hz=rate)
-    deviation = None
-    if env.robot is not None and env.path is not None:     # how far the tip strays from the path
+    deviation = orientation = None
+    if refined is not None:
+        deviation, orientation = refined.deviation, refined.orientation
+    elif env.robot is not None and env.path is not None:     # how far the tip strays from the path
         from ..accuracy import from_environment as path_deviation
+        from ..accuracy import orientation_from_environment
 
         deviation = path_deviation(env, prob.trajectory(result.h))
+        orientation = orientation_from_environment(env, prob, result.h)
     if args.json:
         out = {("kt" if k == "k_t" else k): v for k, v in result.record().items() if k != "message"}
         if deviation is not None:
             out["path_deviation_mm"] = deviation.summary()
+        if orientation is not None:
+            out["orientation_deviation_deg"] = orientation.summary()
+        if refined is not None:
+            out["plan_points"] = refined.plan_points
+            out["plan_times_s"] = refined.plan_times_s.tolist()
+            out["deviation_met"] = refined.met
+            out["refinement"] = [r.record() for r in refined.rounds]
         if csv_check is not None:
             out["csv_check"] = {"samples": csv_check.samples, "rate_hz": rate,
                                 "worst": csv_check.worst, "worst_ratio": csv_check.worst_ratio}
@@ -107,9 +142,21 @@ def run(args) -> int:
             print(f"path deviation max {deviation.max_mm:.4g} mm (t = {deviation.t_max_s:.4g} s, between plan "
                   f"points {deviation.between[0]} and {deviation.between[1]}), RMS {deviation.rms_mm:.4g} mm",
                   file=report)
+        if orientation is not None:
+            print(f"orientation deviation max {orientation.max_deg:.4g} deg (t = {orientation.t_max_s:.4g} s), "
+                  f"RMS {orientation.rms_deg:.4g} deg", file=report)
+        if refined is not None:
+            print(f"plan points {refined.plan_points} after {len(refined.rounds)} rounds, "
+                  f"{refined.wall_s:.2f} s in all", file=report)
         if csv_check is not None:
             print(f"csv {args.csv}: {csv_check.samples} samples at {rate:g} Hz, worst sample "
                   f"{csv_check.worst} at {csv_check.worst_ratio:.6f} of its limit", file=report)
+    if refined is not None and not refined.met:
+        goal = " and ".join(f"{k} = {v:g}" for k, v in (("deviation_mm", env.path.deviation_mm),
+                            ("orientation_deviation_deg", env.path.orientation_deviation_deg)) if v is not None)
+        print(f"alcpso: {goal} not met within [path] max_plan_points = {env.path.max_plan_points}: the tool "
+              f"strays {refined.worst()}", file=sys.stderr)
+        return EXIT_INFEASIBLE
     if not result.feasible:
         print(f"alcpso: no feasible point found: max violation {result.max_violation:.3g} on "
               f"{result.worst_constraint}", file=sys.stderr)

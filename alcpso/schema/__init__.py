@@ -34,11 +34,24 @@ from .settings import (
     Seeds,
     SQPSettings,
 )
-from .task import (DEFAULT_MAX_PLAN_POINTS, MAX_COUNT, MAX_MAGNITUDE, MAX_PLAN_POINTS, MIN_H, MIN_TOTAL_TIME, Limits, Objective, Path, Robot, Segments,
-                   Waypoints)
+from .task import (
+    DEFAULT_MAX_PLAN_POINTS,
+    MAX_COUNT,
+    MAX_MAGNITUDE,
+    MAX_PLAN_POINTS,
+    MIN_H,
+    MIN_TOTAL_TIME,
+    Limits,
+    Objective,
+    Path,
+    Robot,
+    Segments,
+    Waypoints,
+)
 
 __all__ = ["ALCPSOSettings", "EDGES", "Environment", "GRADIENTS", "IKSettings", "IK_TASKS", "INITS", "Limits",
-           "DEFAULT_MAX_PLAN_POINTS", "MAX_PLAN_POINTS", "MAX_COUNT", "MAX_MAGNITUDE", "MIN_H", "MIN_TOTAL_TIME", "Objective", "Path", "PenaltySettings",
+           "DEFAULT_MAX_PLAN_POINTS", "MAX_PLAN_POINTS", "MAX_COUNT", "MAX_MAGNITUDE", "MIN_H", "MIN_TOTAL_TIME",
+           "Objective", "Path", "PenaltySettings",
            "RecommendedSettings", "Robot", "SQPSettings", "Seeds", "Segments", "Waypoints", "describe"]
 
 
