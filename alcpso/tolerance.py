@@ -167,10 +167,10 @@ def refine(env, *, k_t: float | None = None, alpha: float | None = None, method:
 
     Examples
     --------
-    >>> from alcpso import environment
-    >>> env = environment.with_deviation(environment.load(), 5.0)
+    >>> from alcpso import environment, problems
+    >>> env = environment.with_deviation(problems.task("circle_13"), 5.0)
     >>> r = refine(env, k_t=0.5, progress=None)
-    >>> r.met, r.deviation.max_mm <= 5.0, r.plan_points > 7
+    >>> r.met, r.deviation.max_mm <= 5.0, r.plan_points >= 13
     (True, True, True)
     """
     from .solvers import solve

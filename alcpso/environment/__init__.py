@@ -262,7 +262,7 @@ def with_deviation(env: Environment, deviation_mm: float, label: str = "deviatio
 
     Examples
     --------
-    >>> env = with_deviation(load(), 0.5)
+    >>> env = with_deviation(load(resources.data("problems", "circle_13.toml")), 0.5)
     >>> env.path.deviation_mm, env.path.max_plan_points
     (0.5, 400)
     """
