@@ -134,7 +134,31 @@ def bring_to_start(arm, q0: np.ndarray, target: np.ndarray, settings: schema.IKS
 
 
 def solve_ik(arm, q0_deg, path, settings: schema.IKSettings, times, *, progress=None) -> np.ndarray:
-    """Joint angles (len(times), L) in degrees along the path, from eq. (11) integrated from q0.
+    """Joint angles (len(times), L) in degrees along the path, from eq. (11) integrated from q0
+    (``ik_reader`` up to the last time, read at ``times``).
+
+    Examples
+    --------
+    >>> from alcpso import environment, robot, paths
+    >>> from alcpso.ik import solve_ik
+    >>> env = environment.load()
+    >>> p = paths.from_environment(env.path)
+    >>> solve_ik(robot.from_environment(env.robot), env.robot.start_deg, p, env.ik, p.plan_times()).shape
+    (7, 3)
+    """
+    times = np.asarray(times, dtype=float)
+    if times.ndim != 1:
+        raise ValueError(f"times must be one-dimensional, got shape {times.shape}")
+    if times.size and (not np.all(np.isfinite(times)) or times.min() < 0):
+        raise ValueError("times must be finite and >= 0")
+    return ik_reader(arm, q0_deg, path, settings, times, progress=progress)(times)
+
+
+def ik_reader(arm, q0_deg, path, settings: schema.IKSettings, times, *, progress=None):
+    """Eq. (11) integrated from q0 up to the last of ``times``, once: a function of times (within
+    that span) giving the joints (len(at), L) in degrees, read from the integration's dense output.
+    The steps do not depend on the times read, so reading more times (a refinement's new plan
+    points) costs no new integration and leaves the others' values as they were.
 
     q̇ = W_v⁻¹ Jᵀ (J W_v⁻¹ Jᵀ + λ² W⁻¹)⁻¹ (Ẋ_d + K e), with J = [tip Jacobian (mm/rad); task rows]
     and e = [x_d − x; task error]. The task rows are the additional task Φ = row·q held at its value
@@ -158,20 +182,21 @@ def solve_ik(arm, q0_deg, path, settings: schema.IKSettings, times, *, progress=
     path : a path of ``alcpso.paths`` (CirclePath, SpaceCircle, Polyline)
     settings : alcpso.schema.IKSettings
     times : array_like
-        Times (s) at which to report the joints, in any order.
+        Times (s) to integrate up to (the largest) and to check the tip at.
 
     Returns
     -------
-    numpy.ndarray (len(times), L), degrees
+    callable(at) -> numpy.ndarray (len(at), L), degrees
 
     Examples
     --------
     >>> from alcpso import environment, robot, paths
-    >>> from alcpso.ik import solve_ik
     >>> env = environment.load()
     >>> p = paths.from_environment(env.path)
-    >>> solve_ik(robot.from_environment(env.robot), env.robot.start_deg, p, env.ik, p.plan_times()).shape
-    (7, 3)
+    >>> read = ik_reader(robot.from_environment(env.robot), env.robot.start_deg, p, env.ik, [p.duration])
+    >>> bool(np.allclose(read(p.plan_times()), solve_ik(robot.from_environment(env.robot), env.robot.start_deg,
+    ...                                                  p, env.ik, p.plan_times())))
+    True
     """
     q0 = np.deg2rad(np.asarray(q0_deg, dtype=float))
     times = np.asarray(times, dtype=float)
@@ -245,21 +270,15 @@ def solve_ik(arm, q0_deg, path, settings: schema.IKSettings, times, *, progress=
                              f"at {_where(path, float(t[k]))}, above [ik] tolerance_mm = {tol:g} (a singularity, "
                              "a point out of reach, or a path too fast for gain and damping)")
 
-    out = np.empty((times.size, L))
     order = np.argsort(times, kind="stable")
     sorted_t = times[order]
     t_end = sorted_t[-1] if times.size else 0.0
     # Integrate segment by segment between the path's breakpoints, so that no step straddles a jump
     # in the desired acceleration; each segment's end state starts the next.
     edges = sorted({0.0, t_end, *(b for b in path.breakpoints() if 0.0 < b < t_end)})
+    pieces = []
     q = q0
-    done = 0
-    if times.size and sorted_t[0] == 0.0:
-        n0 = int(np.searchsorted(sorted_t, 0.0, side="right"))
-        out[order[:n0]] = q0
-        done = n0
     for lo, hi in zip(edges[:-1], edges[1:]):
-        upto = int(np.searchsorted(sorted_t, hi, side="right"))
         try:
             sol = solve_ivp(rhs, (lo, hi), q, method="DOP853", rtol=settings.rtol, atol=settings.atol,
                             dense_output=True)
@@ -270,12 +289,31 @@ def solve_ik(arm, q0_deg, path, settings: schema.IKSettings, times, *, progress=
         if not sol.success:
             raise InputError(f"the IK integration failed at {_where(path, float(lo))}: {sol.message}")
         check(sol.t, sol.y.T)
-        if upto > done:
-            out[order[done:upto]] = sol.sol(sorted_t[done:upto]).T
-            check(sorted_t[done:upto], out[order[done:upto]])
-            done = upto
+        pieces.append((hi, sol.sol))
         q = sol.y[:, -1]
-    return np.rad2deg(out)
+
+    def read(at) -> np.ndarray:
+        """Joints (len(at), L) in degrees at times ``at`` (within what was integrated), checked."""
+        at = np.asarray(at, dtype=float)
+        if at.size and (not np.all(np.isfinite(at)) or at.min() < 0 or at.max() > t_end):
+            raise ValueError(f"times must lie in [0, {t_end:g}] s, what was integrated")
+        out = np.empty((at.size, L))
+        order = np.argsort(at, kind="stable")
+        sorted_t = at[order]
+        done = 0
+        if at.size and sorted_t[0] == 0.0:
+            n0 = int(np.searchsorted(sorted_t, 0.0, side="right"))
+            out[order[:n0]] = q0
+            done = n0
+        for hi, dense in pieces:
+            upto = int(np.searchsorted(sorted_t, hi, side="right"))
+            if upto > done:
+                out[order[done:upto]] = dense(sorted_t[done:upto]).T
+                check(sorted_t[done:upto], out[order[done:upto]])
+                done = upto
+        return np.rad2deg(out)
+
+    return read
 
 
 def task_of(env: schema.Environment):
@@ -319,12 +357,36 @@ def path_plan_points(env: schema.Environment, parameters=None) -> tuple[np.ndarr
     if parameters is None:
         times = path.plan_times()
     else:
-        times = path.times_at(np.asarray(parameters, dtype=float))
-        times[0], times[-1] = 0.0, path.duration
+        times = parameter_times(path, parameters)
     try:
         return times, solve_ik(arm, env.robot.start_deg, path, env.ik, times).T
     except InputError as e:
         raise InputError(f"{env.source}: {e}") from None
+
+
+def parameter_times(path, parameters) -> np.ndarray:
+    """The times the path's law reaches the values ``parameters`` of u, the ends exact."""
+    times = path.times_at(np.asarray(parameters, dtype=float))
+    times[0], times[-1] = 0.0, path.duration
+    return times
+
+
+def path_reader(env: schema.Environment):
+    """The IK of an environment integrated once over its whole path: a function of plan parameters
+    (values of u, both ends included) giving the plan points (joints, points) in degrees."""
+    arm, path = task_of(env)
+    try:
+        read = ik_reader(arm, env.robot.start_deg, path, env.ik, [path.duration])
+    except InputError as e:
+        raise InputError(f"{env.source}: {e}") from None
+
+    def plan(parameters) -> np.ndarray:
+        try:
+            return read(parameter_times(path, parameters)).T
+        except InputError as e:
+            raise InputError(f"{env.source}: {e}") from None
+
+    return plan
 
 
 def plan_points(env: schema.Environment) -> np.ndarray:

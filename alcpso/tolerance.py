@@ -30,6 +30,8 @@ from .problem import TimeJerkProblem
 PLACEMENTS = ("adaptive", "uniform")
 # The most pieces one interval is cut into in one round (the error estimate is rough far from the answer).
 MAX_SPLIT = 8
+# Uniform placement grows the count by at least this factor a round (the baseline: close to its fewest).
+UNIFORM_GROWTH = 1.25
 
 
 @dataclass(frozen=True)
@@ -191,9 +193,10 @@ def refine(env, *, k_t: float | None = None, alpha: float | None = None, method:
     alpha = env.objective.alpha if alpha is None else alpha
     warm = (method or "recommended") in ("recommended", "sqp")
     rounds, x0, last_u = [], None, None
+    read = ik.path_reader(env)                       # one integration, read at more times each round
+    mark = t0                                        # a round's wall time includes what came before it
     while True:
-        tr = time.perf_counter()
-        _, joints = ik.path_plan_points(env, u)
+        joints = read(u)
         prob = TimeJerkProblem(joints, env.limits, alpha, k_t)
         if x0 is not None:
             x0 = np.clip(x0, 1e-3 * x0.mean(), None)
@@ -206,8 +209,9 @@ def refine(env, *, k_t: float | None = None, alpha: float | None = None, method:
             excess = np.maximum(excess, interval_excess(traj, dev.times, dev.distance_mm, D))
         if A is not None:
             excess = np.maximum(excess, interval_excess(traj, ori.times, ori.angle_deg, A))
-        rounds.append(Round(u.size, dev.max_mm, None if ori is None else ori.max_deg, result.total_time,
-                            time.perf_counter() - tr))
+        now = time.perf_counter()
+        rounds.append(Round(u.size, dev.max_mm, None if ori is None else ori.max_deg, result.total_time, now - mark))
+        mark = now
         if progress is not None:
             progress(rounds[-1], D)
         met = bool(excess.max() <= 1.0)
@@ -218,6 +222,7 @@ def refine(env, *, k_t: float | None = None, alpha: float | None = None, method:
         if placement == "adaptive":
             u = split(u, pieces(excess), budget - u.size, excess)
         else:
-            count = min(budget, max(u.size + 1, math.ceil((u.size - 1) * pieces(excess.max(keepdims=True))[0]) + 1))
+            grow = max(UNIFORM_GROWTH, min(MAX_SPLIT, 1.1 * float(excess.max()) ** 0.25))
+            count = min(budget, max(u.size + 1, math.ceil((u.size - 1) * grow) + 1))
             u = np.linspace(0.0, total_u, count)
         x0 = warm_start(result.h, last_u, u)

@@ -192,7 +192,7 @@ def test_budget_reached_exits_3_naming_the_worst_place(cli, tmp_path):
     ("deviation_mm = -1.0\n", [], "[path] deviation_mm must be > 0"),
     ("deviation_mm = 1.0\nmax_plan_points = 5\n", [], "max_plan_points (5) must be at least plan_points (13)"),
     ("deviation_mm = 1.0\nmax_plan_points = 5000\n", [], "max_plan_points must be at most 999"),
-    ("max_plan_points = 50\n", [], "max_plan_points goes with deviation_mm"),
+    ("max_plan_points = 5\n", ["--deviation-mm", "1"], "max_plan_points (5) must be at least plan_points (13)"),
     ("orientation_deviation_deg = 1.0\n", [], "needs [ik] task = \"pose\""),
 ])
 def test_bad_tolerance_input(cli, tmp_path, extra, flag, match):

@@ -218,13 +218,10 @@ def check_tolerance(where: str, path: Path | Segments, ik: IKSettings, waypoints
     d, o = path.deviation_mm, path.orientation_deviation_deg
     if d is not None and not (isinstance(d, numbers.Real) and 0 < d < float("inf")):
         raise InputError(f"{where}: {label} must be a finite number > 0, got {d!r}")
-    if d is None and o is None:
-        if path.max_plan_points is not None:
-            raise InputError(f"{where}: [path] max_plan_points goes with deviation_mm (the budget of the "
-                             "plan points added to meet it)")
+    if d is None and o is None and path.max_plan_points is None:
         return path
     what = label if d is not None else "[path] orientation_deviation_deg"
-    if waypoints.source == "table":
+    if waypoints.source == "table" and (d is not None or o is not None):
         raise InputError(f"{where}: {what} needs [waypoints] source = \"ik\": with source = \"table\" "
                          "the plan points are given and there is no path to add plan points along")
     if d is not None and d < ik.tolerance_mm:
