@@ -331,8 +331,9 @@ class Polyline(_TimeLaw):
     ``corner_radius_mm`` > 0 each inner corner is replaced by the arc of that radius tangent to both
     segments, and u is the arc length of the blended curve.
 
-    Each piece is a line (radius 0: ``A + σ D``) or an arc (``C + r (cos(σ/r) E1 + sin(σ/r) E2)``),
-    σ the arc length from the piece's start.
+    Each piece is a line from A to B (radius 0) or an arc (``C + r (cos(σ/r) E1 + sin(σ/r) E2)``), σ
+    the arc length from the piece's start; without blends the segments are computed as they always
+    were (the same bits).
     """
 
     points_mm: tuple[tuple[float, ...], ...]
@@ -362,22 +363,24 @@ class Polyline(_TimeLaw):
         cut, turn, d = _corners(p, r) if p.shape[0] > 2 else (np.zeros(0), np.zeros(0), np.diff(p, axis=0))
         d = d / np.linalg.norm(d, axis=1, keepdims=True)
         dim = p.shape[1]
-        A, D, C, E1, E2, R, L = [], [], [], [], [], [], []
+        A, B, C, E1, E2, R, L = [], [], [], [], [], [], []
         start = p[0]
+        zero = np.zeros(dim)
         for i in range(p.shape[0] - 1):
-            end = p[i + 1] - (cut[i] * d[i] if i < cut.size else 0.0)
-            A.append(start), D.append(d[i]), C.append(np.zeros(dim)), E1.append(np.zeros(dim))
-            E2.append(np.zeros(dim)), R.append(0.0), L.append(float(np.linalg.norm(end - start)))
-            if i < cut.size and cut[i] > 0:
+            blend = i < cut.size and cut[i] > 0
+            end = p[i + 1] - cut[i] * d[i] if blend else p[i + 1]       # sharp corners: the points as given
+            A.append(start), B.append(end), C.append(zero), E1.append(zero), E2.append(zero), R.append(0.0)
+            L.append(float(np.linalg.norm(end - start)))
+            if blend:
                 bis = d[i + 1] - d[i]
                 centre = p[i + 1] + r / np.cos(0.5 * turn[i]) * bis / np.linalg.norm(bis)
-                A.append(end), D.append(d[i]), C.append(centre), E1.append((end - centre) / r), E2.append(d[i])
+                A.append(end), B.append(end), C.append(centre), E1.append((end - centre) / r), E2.append(d[i])
                 R.append(r), L.append(r * float(turn[i]))
                 start = p[i + 1] + cut[i] * d[i + 1]
-            elif i < cut.size:
+            else:
                 start = p[i + 1]
         out = {k: np.array(v, dtype=float) for k, v in
-               (("A", A), ("D", D), ("C", C), ("E1", E1), ("E2", E2), ("R", R), ("L", L))}
+               (("A", A), ("B", B), ("C", C), ("E1", E1), ("E2", E2), ("R", R), ("L", L))}
         out["s"] = np.concatenate([[0.0], np.cumsum(out["L"])])
         return out
 
@@ -417,7 +420,8 @@ class Polyline(_TimeLaw):
         r = q["R"][k]
         arc = r > 0
         phi = np.where(arc, sig / np.where(arc, r, 1.0), 0.0)[..., None]
-        line = q["A"][k] + sig[..., None] * q["D"][k]
+        frac = (sig / (self._s[k + 1] - self._s[k]))[..., None]
+        line = q["A"][k] + frac * (q["B"][k] - q["A"][k])
         bend = q["C"][k] + r[..., None] * (np.cos(phi) * q["E1"][k] + np.sin(phi) * q["E2"][k])
         return np.where(arc[..., None], bend, line)
 
@@ -428,7 +432,8 @@ class Polyline(_TimeLaw):
         arc = r > 0
         phi = np.where(arc, sig / np.where(arc, r, 1.0), 0.0)[..., None]
         bend = -np.sin(phi) * q["E1"][k] + np.cos(phi) * q["E2"][k]
-        return np.where(arc[..., None], bend, q["D"][k])
+        line = (q["B"][k] - q["A"][k]) / (self._s[k + 1] - self._s[k])[..., None]
+        return np.where(arc[..., None], bend, line)
 
     def dense(self, n: int = 721) -> np.ndarray:
         """Points along the path with every corner (and blend end) included, for drawing."""
@@ -439,11 +444,11 @@ class Polyline(_TimeLaw):
         """Distance (...,) in mm of points (..., dimension) from the nearest piece (segment or blend)."""
         p = np.asarray(p, dtype=float)[..., None, :]                  # (..., 1, d)
         q = self._pieces
-        a = q["A"]
-        ab = q["D"] * q["L"][:, None]                                 # (S, d)
+        arc = q["R"] > 0
+        a = q["A"][~arc]
+        ab = q["B"][~arc] - a                                          # (S, d)
         lam = np.clip(((p - a) * ab).sum(-1) / (ab * ab).sum(-1), 0.0, 1.0)
         to_line = np.linalg.norm(p - (a + lam[..., None] * ab), axis=-1)
-        arc = q["R"] > 0
         if not arc.any():
             return to_line.min(axis=-1)
         rel = p - q["C"][arc]                                          # (..., B, d)
@@ -455,7 +460,7 @@ class Polyline(_TimeLaw):
         ends = np.minimum(np.sqrt((x - r) ** 2 + y ** 2 + z ** 2),
                           np.sqrt((x - r * np.cos(turn)) ** 2 + (y - r * np.sin(turn)) ** 2 + z ** 2))
         to_arc = np.where(inside, np.hypot(np.hypot(x, y) - r, z), ends)
-        return np.minimum(to_line[..., ~arc].min(axis=-1), to_arc.min(axis=-1))
+        return np.minimum(to_line.min(axis=-1), to_arc.min(axis=-1))
 
 
 def from_environment(path, start_tip=None):
