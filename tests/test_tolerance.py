@@ -210,3 +210,11 @@ def test_deviation_with_a_table_or_without_a_robot(cli, tmp_path):
     assert code == 2 and "--deviation-mm needs a task with [robot] and [path]" in err
     with pytest.raises(InputError, match="deviation_mm needs a task"):
         environment.with_deviation(environment.load(write(tmp_path, MINIMAL)), 1.0)
+
+
+def test_pose_task_reports_orientation_without_refining(cli):
+    code, stdout, err = cli("solve", "--env", PUMA, "--json")
+    assert code == 0, err
+    d = json.loads(stdout)
+    assert 0 <= d["orientation_deviation_deg"]["rms"] <= d["orientation_deviation_deg"]["max"] < 1.0
+    assert "plan_points" not in d and "refinement" not in d
