@@ -64,7 +64,7 @@ CASES = [
     ("PUMA 560 line", _puma_line(), 1.0, 0.05, 0.01, 10.0),
     ("UR5 polyline", (P / "ur5_polyline.toml").read_text().replace("../robots/", str(ROOT / "data/robots") + "/"),
      1.0, 0.1, None, 20.0),
-    ("UR5 polyline, 30 mm blends", (P / "ur5_polyline.toml").read_text()
+    ("UR5 polyline (30 mm blends)", (P / "ur5_polyline.toml").read_text()
      .replace("../robots/", str(ROOT / "data/robots") + "/").replace("ramp_mm = 100.0", BLEND), 1.0, 0.1, None, 20.0),
 ]
 
@@ -154,6 +154,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--only", help="comma-separated case names (default: all)")
     ap.add_argument("--bisect", type=int, default=2, help="halvings of the uniform bracket (default 2)")
+    ap.add_argument("--no-uniform", action="store_true", help="skip the uniform search (the slow part)")
     ap.add_argument("--out", default=str(ROOT / "reports" / "tolerance.md"))
     args = ap.parse_args(argv)
     only = None if args.only is None else set(args.only.split(","))
@@ -171,13 +172,15 @@ def main(argv=None) -> int:
             a = tolerance.refine(env, k_t=k_t, progress=None)
             check = independent_max_mm(env, a)
             log(f"{name}: uniform placement")
-            lo, hi, u_time, u_wall = fewest_uniform(env, k_t, args.bisect)
+            lo, hi, u_time, u_wall = (0, 0, float("nan"), float("nan")) if args.no_uniform else \
+                fewest_uniform(env, k_t, args.bisect)
             rows.append([name, f"{k_t:g}", f"{D:g}", out.get("plan_points", "–"),
                          f"{out.get('total_time', float('nan')):.4f}", f"{check:.4g}",
                          "yes" if code == 0 and check <= D else f"no (exit {code})",
                          f"{wall:.1f}",
                          f"≤ {target:g}: " + ("met" if wall <= target else f"missed by {wall - target:.1f} s"),
-                         f"{hi} (fails at {lo})" if hi > 0 else f"not met ({lo})", f"{u_time:.4f}", f"{u_wall:.1f}"])
+                         "not run" if args.no_uniform else f"{hi} (fails at {lo})" if hi > 0 else f"not met ({lo})",
+                         f"{u_time:.4f}", f"{u_wall:.1f}"])
             rounds_text.append(f"- {name}, K_T = {k_t:g}, D = {D:g} mm: " + "; ".join(
                 f"{r['plan_points']} points → {r['max_deviation_mm']:.3g} mm, T = {r['total_time_s']:.3f} s, "
                 f"{r['wall_s']:.2f} s" for r in out.get("refinement", [])))
