@@ -32,6 +32,8 @@ PLACEMENTS = ("adaptive", "uniform")
 MAX_SPLIT = 8
 # Uniform placement grows the count by at least this factor a round (the baseline: close to its fewest).
 UNIFORM_GROWTH = 1.25
+# An interval e / D over gets (e / D)^ORDER pieces: the error of a smooth joint path falls as spacing^4.
+ORDER = 0.25
 
 
 @dataclass(frozen=True)
@@ -106,7 +108,7 @@ def pieces(excess: np.ndarray) -> np.ndarray:
     """How many pieces each interval is cut into: (excess)^(1/4), rounded up, at least 2 where over."""
     over = excess > 1.0
     m = np.ones(excess.size, dtype=int)
-    m[over] = np.clip(np.ceil(excess[over] ** 0.25 * 1.1), 2, MAX_SPLIT).astype(int)
+    m[over] = np.clip(np.ceil(excess[over] ** ORDER * 1.1), 2, MAX_SPLIT).astype(int)
     return m
 
 
@@ -222,7 +224,7 @@ def refine(env, *, k_t: float | None = None, alpha: float | None = None, method:
         if placement == "adaptive":
             u = split(u, pieces(excess), budget - u.size, excess)
         else:
-            grow = max(UNIFORM_GROWTH, min(MAX_SPLIT, 1.1 * float(excess.max()) ** 0.25))
+            grow = max(UNIFORM_GROWTH, min(MAX_SPLIT, 1.1 * float(excess.max()) ** ORDER))
             count = min(budget, max(u.size + 1, math.ceil((u.size - 1) * grow) + 1))
             u = np.linspace(0.0, total_u, count)
         x0 = warm_start(result.h, last_u, u)

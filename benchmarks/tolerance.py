@@ -121,12 +121,18 @@ def independent_max_mm(env, r) -> float:
     return float(paths.from_environment(path).distance(tip).max())
 
 
-def cli_run(file: Path, k_t: float, D: float) -> tuple[float, dict, int]:
+def cli_run(file: Path, k_t: float, D: float) -> tuple[float, float, dict, int]:
+    """Wall and CPU seconds of the command (CPU: what the machine's other load cannot take), its JSON, its exit."""
+    import resource
+
+    c0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     p = subprocess.run([sys.executable, "-m", "alcpso", "solve", "--env", str(file), "--deviation-mm", str(D),
                         "--kt", str(k_t), "--json"], capture_output=True, text=True, cwd=ROOT)
     wall = time.perf_counter() - t0
-    return wall, (json.loads(p.stdout) if p.stdout.strip() else {}), p.returncode
+    c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (c1.ru_utime - c0.ru_utime) + (c1.ru_stime - c0.ru_stime)
+    return wall, cpu, (json.loads(p.stdout) if p.stdout.strip() else {}), p.returncode
 
 
 def fewest_uniform(env, k_t: float, bisect: int) -> tuple[int, int, float, float]:
@@ -166,7 +172,7 @@ def main(argv=None) -> int:
             f = Path(tmp) / f"case{i}.toml"
             f.write_text(with_ik_tolerance(text, tol))
             log(f"{name}, K_T = {k_t:g}, D = {D:g} mm: the command")
-            wall, out, code = cli_run(f, k_t, D)
+            wall, cpu, out, code = cli_run(f, k_t, D)
             env = environment.with_deviation(environment.load(f), D)
             log(f"{name}: in-process adaptive and the independent check")
             a = tolerance.refine(env, k_t=k_t, progress=None)
@@ -177,7 +183,7 @@ def main(argv=None) -> int:
             rows.append([name, f"{k_t:g}", f"{D:g}", out.get("plan_points", "–"),
                          f"{out.get('total_time', float('nan')):.4f}", f"{check:.4g}",
                          "yes" if code == 0 and check <= D else f"no (exit {code})",
-                         f"{wall:.1f}",
+                         f"{wall:.1f}", f"{cpu:.1f}",
                          f"≤ {target:g}: " + ("met" if wall <= target else f"missed by {wall - target:.1f} s"),
                          "not run" if args.no_uniform else f"{hi} (fails at {lo})" if hi > 0 else f"not met ({lo})",
                          f"{u_time:.4f}", f"{u_wall:.1f}"])
@@ -196,7 +202,7 @@ def main(argv=None) -> int:
         f" {args.bisect} halvings of the bracket (the count given meets D; the one in brackets fails).",
         "",
         table(["task", "K_T", "D (mm)", "adaptive plan points", "total time (s)", "checked max (mm)", "met",
-               "wall (s)", "target", "uniform plan points", "uniform total time (s)", "uniform search wall (s)"],
+               "wall (s)", "CPU (s)", "target", "uniform plan points", "uniform total time (s)", "uniform search wall (s)"],
               rows),
         "",
         "Rounds of the adaptive command (plan points, max deviation, total time, wall time of the round):",
