@@ -201,8 +201,8 @@ def main(argv=None) -> int:
         " 1 kHz. Uniform: the fewest equally spaced plan points meeting D found by growing the count and"
         f" {args.bisect} halvings of the bracket (the count given meets D; the one in brackets fails).",
         "",
-        table(["task", "K_T", "D (mm)", "adaptive plan points", "total time (s)", "checked max (mm)", "met",
-               "wall (s)", "CPU (s)", "target", "uniform plan points", "uniform total time (s)", "uniform search wall (s)"],
+        table(["task", "K_T", "D (mm)", "adaptive plan points", "total time (s)", "checked max (mm)",
+               "met", "wall (s)", "CPU (s)", "target", "uniform plan points", "uniform total time (s)", "uniform search wall (s)"],
               rows),
         "",
         "Rounds of the adaptive command (plan points, max deviation, total time, wall time of the round):",
