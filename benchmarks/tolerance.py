@@ -135,9 +135,11 @@ def cli_run(file: Path, k_t: float, D: float) -> tuple[float, float, dict, int]:
     return wall, cpu, (json.loads(p.stdout) if p.stdout.strip() else {}), p.returncode
 
 
-def fewest_uniform(env, k_t: float, bisect: int) -> tuple[int, int, float, float]:
-    """(last count failing, first count meeting D, its total time, wall s) of equally spaced plan points."""
+def fewest_uniform(env, k_t: float, bisect: int, most: int) -> tuple[int, int, float, float]:
+    """(last count failing, first count meeting D, its total time, wall s) of equally spaced plan points,
+    at most ``most`` of them (-1: not met within)."""
     t0 = time.perf_counter()
+    env = env.with_changes(path=replace(env.path, max_plan_points=max(most, env.path.plan_points)))
     u = tolerance.refine(env, k_t=k_t, placement="uniform", progress=None)
     failed = [r.plan_points for r in u.rounds if r.max_mm > env.path.deviation_mm]
     lo, hi, best_t = (max(failed) if failed else 1), u.plan_points, u.result.total_time
@@ -158,12 +160,13 @@ def fewest_uniform(env, k_t: float, bisect: int) -> tuple[int, int, float, float
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--only", help="comma-separated case names (default: all)")
+    ap.add_argument("--only", help="case names separated by ';' (default: all)")
+    ap.add_argument("--uniform-max", type=int, default=200, help="max_plan_points of the uniform search (default 200)")
     ap.add_argument("--bisect", type=int, default=2, help="halvings of the uniform bracket (default 2)")
     ap.add_argument("--no-uniform", action="store_true", help="skip the uniform search (the slow part)")
     ap.add_argument("--out", default=str(ROOT / "reports" / "tolerance.md"))
     args = ap.parse_args(argv)
-    only = None if args.only is None else set(args.only.split(","))
+    only = None if args.only is None else set(args.only.split(";"))
     rows, rounds_text = [], []
     with tempfile.TemporaryDirectory() as tmp:
         for i, (name, text, k_t, D, tol, target) in enumerate(CASES):
@@ -179,13 +182,14 @@ def main(argv=None) -> int:
             check = independent_max_mm(env, a)
             log(f"{name}: uniform placement")
             lo, hi, u_time, u_wall = (0, 0, float("nan"), float("nan")) if args.no_uniform else \
-                fewest_uniform(env, k_t, args.bisect)
+                fewest_uniform(env, k_t, args.bisect, args.uniform_max)
             rows.append([name, f"{k_t:g}", f"{D:g}", out.get("plan_points", "–"),
                          f"{out.get('total_time', float('nan')):.4f}", f"{check:.4g}",
                          "yes" if code == 0 and check <= D else f"no (exit {code})",
                          f"{wall:.1f}", f"{cpu:.1f}",
                          f"≤ {target:g}: " + ("met" if wall <= target else f"missed by {wall - target:.1f} s"),
-                         "not run" if args.no_uniform else f"{hi} (fails at {lo})" if hi > 0 else f"not met ({lo})",
+                         "not run" if args.no_uniform else
+                         f"{hi} (fails at {lo})" if hi > 0 else f"not met ({lo} fails)",
                          f"{u_time:.4f}", f"{u_wall:.1f}"])
             rounds_text.append(f"- {name}, K_T = {k_t:g}, D = {D:g} mm: " + "; ".join(
                 f"{r['plan_points']} points → {r['max_deviation_mm']:.3g} mm, T = {r['total_time_s']:.3f} s, "
