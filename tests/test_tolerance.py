@@ -218,3 +218,13 @@ def test_pose_task_reports_orientation_without_refining(cli):
     d = json.loads(stdout)
     assert 0 <= d["orientation_deviation_deg"]["rms"] <= d["orientation_deviation_deg"]["max"] < 1.0
     assert "plan_points" not in d and "refinement" not in d
+
+
+def test_deviation_key_with_a_table_in_the_file(cli, tmp_path):
+    from alcpso import resources
+
+    text = resources.default_environment().read_text()
+    text = text.replace("plan_points = 7", "plan_points = 7\ndeviation_mm = 1.0", 1)
+    out = tmp_path / "t.csv"
+    code, _, err = cli("solve", "--env", write(tmp_path, text), "--csv", out)
+    assert code == 2 and '[path] deviation_mm needs [waypoints] source = "ik"' in err and not out.exists(), err
