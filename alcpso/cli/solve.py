@@ -156,9 +156,9 @@ def run(args) -> int:
                             ("orientation_deviation_deg", env.path.orientation_deviation_deg)) if v is not None)
         print(f"alcpso: {goal} not met within [path] max_plan_points = {env.path.max_plan_points}: the tool "
               f"strays {refined.worst()}", file=sys.stderr)
-        return EXIT_INFEASIBLE
     if not result.feasible:
         print(f"alcpso: no feasible point found: max violation {result.max_violation:.3g} on "
               f"{result.worst_constraint}", file=sys.stderr)
+    if not result.feasible or (refined is not None and not refined.met):
         return EXIT_INFEASIBLE
     return EXIT_OK
