@@ -95,8 +95,12 @@ class TimeJerkProblem:
 
     @classmethod
     def from_environment(cls, env: Environment, k_t: float | None = None,
-                         alpha: float | None = None) -> TimeJerkProblem:
-        """The problem of an environment; K_T defaults to the first weighting of [objective] k_t."""
+                         alpha: float | None = None, waypoints=None) -> TimeJerkProblem:
+        """The problem of an environment; K_T defaults to the first weighting of [objective] k_t.
+
+        ``waypoints`` (joints, points) in degrees replaces the environment's plan points (a path
+        tolerance's refinement places its own), with everything else, dynamics included, the same.
+        """
         from .ik import plan_points  # here, so that `import alcpso` does not load scipy
 
         dyn = None
@@ -104,7 +108,7 @@ class TimeJerkProblem:
             from .dynamics import from_environment as dynamics_of
 
             dyn = dynamics_of(env.robot)
-        return cls(plan_points(env), env.limits, env.objective.alpha if alpha is None else alpha,
+        return cls(plan_points(env) if waypoints is None else waypoints, env.limits, env.objective.alpha if alpha is None else alpha,
                    env.objective.k_t[0] if k_t is None else k_t, dyn, env.objective.k_e)
 
     @property

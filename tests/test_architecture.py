@@ -19,7 +19,7 @@ LAYERS = (
     ("task", ("environment", "ik", "accuracy", "problem", "torques", "paper", "problems")),
     ("solvers", ("solvers",)),
     ("services", ("pareto", "study", "controllers", "peers", "recording", "rerun_private", "report",
-                  "simulation")),
+                  "simulation", "tolerance")),
     ("interface", ("cli", "reproduce")),
 )
 

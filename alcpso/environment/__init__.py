@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numbers
 import tomllib
-from dataclasses import fields
+from dataclasses import fields, replace
 from pathlib import Path as FilePath
 from typing import Any
 
@@ -37,6 +37,8 @@ from ..schema import (
     Waypoints,
     describe,
 )
+from .path_tolerance import check_tolerance
+from .path_tolerance import with_deviation as with_deviation
 from .robot_section import fit_ik
 from .robot_section import robot as read_robot
 from .values import check_keys, field_value, integer, need, number, variant, vector
@@ -143,6 +145,8 @@ def from_dict(raw: dict[str, Any], defaults: dict[str, Any] | None = None, sourc
 
         check_count(path.plan_points, f"{where}: [path] plan_points", 512 * joints, MAX_COUNT, "plan points")
     settings["ik"] = fit_ik(where, settings["ik"], raw.get("ik", {}), robot)
+    if path is not None:
+        path = check_tolerance(where, path, settings["ik"], waypoints)
     return Environment(waypoints=waypoints, limits=_limits(where, raw["limits"], joints, robot),
                        objective=_objective(where, raw["objective"]), robot=robot, path=path,
                        file=file, overrides=overrides, label=source, **settings)
@@ -183,11 +187,13 @@ def _check_settings(where: str, settings: dict[str, Any]) -> None:
                              "needs phi = c1 + c2 > 4)")
 
 
+_TOLERANCE_KEYS = ("deviation_mm", "max_plan_points", "orientation_deviation_deg")
 _PATH_KEYS = {"circle": ("center_mm", "radius_mm", "start_angle_deg", "normal", "turn_deg", "ramp_deg",
-                         "ramp_time_s", "plan_points"),
-              "line": ("start_mm", "end_mm", "ramp_mm", "ramp_time_s", "plan_points"),
-              "polyline": ("points_mm", "ramp_mm", "ramp_time_s", "plan_points")}
-_OPTIONAL = ("start_angle_deg", "normal")
+                         "ramp_time_s", "plan_points", *_TOLERANCE_KEYS),
+              "line": ("start_mm", "end_mm", "ramp_mm", "ramp_time_s", "plan_points", *_TOLERANCE_KEYS),
+              "polyline": ("points_mm", "ramp_mm", "ramp_time_s", "plan_points", "corner_radius_mm",
+                           *_TOLERANCE_KEYS)}
+_OPTIONAL = ("start_angle_deg", "normal", "corner_radius_mm", *_TOLERANCE_KEYS)
 
 
 def _path(where: str, t: dict[str, Any]) -> Path | Segments:
@@ -197,9 +203,14 @@ def _path(where: str, t: dict[str, Any]) -> Path | Segments:
     ramp_time = number(where, "path", "ramp_time_s", t["ramp_time_s"], positive=True)
     if ramp_time < MIN_H:
         raise InputError(f"{where}: [path] ramp_time_s must be at least {MIN_H:g} s, got {ramp_time:g}")
-    if kind != "circle":
-        return _segments(where, t, kind, ramp_time, plan)
-    return _circle(where, t, ramp_time, plan)
+    p = _segments(where, t, kind, ramp_time, plan) if kind != "circle" else _circle(where, t, ramp_time, plan)
+    opt = {}
+    for key in ("deviation_mm", "orientation_deviation_deg"):
+        if key in t:
+            opt[key] = number(where, "path", key, t[key], positive=True)
+    if "max_plan_points" in t:
+        opt["max_plan_points"] = integer(where, "path", "max_plan_points", t["max_plan_points"], minimum=2)
+    return replace(p, **opt)
 
 
 def _geometry(where: str, rule, *args) -> None:
@@ -232,8 +243,12 @@ def _segments(where: str, t: dict[str, Any], kind: str, ramp_time: float, plan: 
             f"points_mm[{i}] and points_mm[{i + 1}] are equal"
         raise InputError(f"{where}: [path] {what}: a segment of zero length")
     ramp = number(where, "path", "ramp_mm", t["ramp_mm"], positive=True)
-    _geometry(where, paths.check_segment_ramps, ramp, float(paths.arc_lengths(points)[-1]))
-    return Segments(kind, points, ramp, ramp_time, plan)
+    radius = number(where, "path", "corner_radius_mm", t.get("corner_radius_mm", 0.0), nonnegative=True)
+    _geometry(where, paths.check_corner_radius, points, radius)
+    length = float(paths.Polyline(points, ramp, ramp_time, plan, radius).length_mm) if radius > 0 else \
+        float(paths.arc_lengths(points)[-1])
+    _geometry(where, paths.check_segment_ramps, ramp, length)
+    return Segments(kind, points, ramp, ramp_time, plan, corner_radius_mm=radius)
 
 
 def _circle(where: str, t: dict[str, Any], ramp_time: float, plan: int) -> Path:
