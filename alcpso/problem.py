@@ -108,8 +108,9 @@ class TimeJerkProblem:
             from .dynamics import from_environment as dynamics_of
 
             dyn = dynamics_of(env.robot)
-        return cls(plan_points(env) if waypoints is None else waypoints, env.limits, env.objective.alpha if alpha is None else alpha,
-                   env.objective.k_t[0] if k_t is None else k_t, dyn, env.objective.k_e)
+        return cls(plan_points(env) if waypoints is None else waypoints, env.limits,
+                   env.objective.alpha if alpha is None else alpha, env.objective.k_t[0] if k_t is None else k_t,
+                   dyn, env.objective.k_e)
 
     @property
     def joints(self) -> int:
