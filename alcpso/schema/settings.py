@@ -217,9 +217,22 @@ class RecommendedSettings:
         ... and at most ceil(polish_intervals / n) runs, n intervals.
     distinct : float
         Shapes h / sum(h) closer than distinct / n (max norm) count as one.
+    large_intervals : int
+        From this many intervals on, the large-scale path (IPOPT on the sparse formulation, needs casadi:
+        the extra ``dense``) replaces SLSQP.
+    large_tol : float
+        IPOPT's tolerance on the large-scale path (its scaled NLP error, > 0).
+    large_max_iter : int
+        IPOPT iterations of each solve on the large-scale path.
+    large_rounds : int
+        Rounds of vertex cuts on the large-scale path (each a warm IPOPT solve).
     """
 
     pool: int
     polish: int
     polish_intervals: int
     distinct: float
+    large_intervals: int = field(metadata={"minimum": 3})
+    large_tol: float
+    large_max_iter: int
+    large_rounds: int

@@ -15,6 +15,10 @@ Why this shape (measured over the suite, docs/solvers.md):
   more than ``distinct`` / n (max norm) from the uniform shape and from those taken.
 - The extra runs cost the most on long tasks; their number shrinks with the task: at most ``polish``
   and at most ceil(polish_intervals / n) (n intervals), at least one.
+- From ``large_intervals`` intervals on, dense SLSQP's O(n^3) work per iteration dominates; there the
+  large-scale path (``largescale``: IPOPT on the sparse formulation, every limit exact) takes over when
+  casadi is installed. Its answer is re-judged by ``problem.evaluate``; outside 1e-7 the SLSQP path
+  runs (with it as one more start).
 
 Deterministic: the pool is drawn from ``numpy.random.default_rng(seed)`` only, and the SLSQP runs use one
 BLAS thread.
@@ -60,7 +64,7 @@ def distinct_best(H: np.ndarray, key: np.ndarray, count: int, distinct: float) -
 
 
 def recommended(problem: TimeJerkProblem, settings: RecommendedSettings, sqp_settings: SQPSettings,
-                seed: int) -> Result:
+                seed: int, say=None) -> Result:
     """The recommended solver; a pure function of problem, settings and seed.
 
     Parameters
@@ -72,6 +76,9 @@ def recommended(problem: TimeJerkProblem, settings: RecommendedSettings, sqp_set
         The environment's ``[sqp]`` section (SLSQP's maxiter, ftol, gradient, screening, bounds).
     seed : int
         Seed of the feasible pool.
+    say : callable, optional
+        Gets the progress lines of a long large-scale solve and the note when casadi is missing
+        (default: stderr).
 
     Returns
     -------
@@ -89,6 +96,23 @@ def recommended(problem: TimeJerkProblem, settings: RecommendedSettings, sqp_set
     (True, 79.7703)
     """
     t0 = time.perf_counter()
+    extra = []
+    if problem.intervals >= settings.large_intervals:
+        from . import largescale
+
+        say = largescale.stderr_line if say is None else say
+        if largescale.available():
+            a = largescale.run(problem, tol=settings.large_tol, max_iter=settings.large_max_iter,
+                               max_rounds=settings.large_rounds, say=say)
+            if a.max_violation <= STRICT:
+                return Result.at(problem, a.h, method="recommended", nit=a.iterations, nfev=a.iterations,
+                                 wall_s=time.perf_counter() - t0, seed=seed,
+                                 message=f"recommended: large-scale path, IPOPT {a.status} ({a.rounds} rounds, "
+                                         f"{a.cuts} vertex cuts, build {a.build_s:.2f} s)")
+            extra = [a.h]
+        else:
+            say(f"recommended: {problem.intervals} intervals on dense SLSQP; "
+                f'pip install "alcpso[dense]" (casadi) would be faster')
     rng = np.random.default_rng(seed)
     sampler = FeasibleSampler(problem, sqp_settings.lo_fraction)
     pool = sampler(rng, settings.pool)
@@ -96,7 +120,7 @@ def recommended(problem: TimeJerkProblem, settings: RecommendedSettings, sqp_set
     nfev = sampler.evaluations + pool.shape[0]
     key = np.where(e.max_violation <= FEASIBILITY_TOL, e.objective, np.inf)
     picks = distinct_best(pool, key, polish_count(settings, problem.intervals), settings.distinct)
-    starts = [problem.uniform_start()] + [pool[i] for i in picks]
+    starts = extra + [problem.uniform_start()] + [pool[i] for i in picks]
     with threadpool_limits(limits=1, user_api="blas"):   # see sqp.sqp: bit-for-bit repeatable
         runs = run_starts(problem, sqp_settings, np.array(starts))
     ex = problem.evaluate(np.array([r.x for r in runs]))

@@ -1,0 +1,91 @@
+"""The large-scale path of the recommended solver (IPOPT on the sparse formulation): the same optimum as
+SLSQP on small tasks, exactly feasible, repeatable; the SLSQP fallback without casadi; the memory refusal
+and the progress line."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from alcpso import problems
+from alcpso.errors import InputError
+from alcpso.problem import TimeJerkProblem
+from alcpso.solvers import largescale, solve
+
+pytest.importorskip("casadi")
+
+
+def forced(name, large_intervals=3):
+    """A suite task whose recommended solve takes the large-scale path at any size."""
+    env = problems.task(name)
+    return env.with_changes(recommended=replace(env.recommended, large_intervals=large_intervals))
+
+
+@pytest.mark.parametrize("name", ["circle_25", "random_6x25", "five_joint"])
+def test_same_optimum_as_slsqp_and_exactly_feasible(name):
+    env = problems.task(name)
+    for k_t in (1.0, 0.5, 0.0):
+        p = TimeJerkProblem.from_environment(env, k_t=k_t)
+        a = largescale.run(p)
+        ref = solve(p, "recommended", env.with_changes(recommended=replace(env.recommended, pool=16, polish=1)),
+                    seed=1)
+        assert ref.message.startswith("recommended: SLSQP")
+        assert a.max_violation <= 1e-7 and p.evaluate(a.h[None]).max_violation[0] <= 1e-7
+        assert abs(a.objective - ref.objective) <= 1e-6 * abs(ref.objective), (k_t, a.objective, ref.objective)
+
+
+def test_recommended_takes_the_large_path_from_its_size_and_repeats_bit_for_bit():
+    env = forced("circle_25")
+    p = TimeJerkProblem.from_environment(env, k_t=1.0)
+    a, b = solve(p, env=env, seed=1), solve(p, env=env, seed=2)
+    assert a.message.startswith("recommended: large-scale path") and a.max_violation <= 1e-7
+    assert np.array_equal(a.h, b.h)
+
+
+def test_without_casadi_the_slsqp_path_runs_and_one_line_says_what_to_install(monkeypatch):
+    monkeypatch.setattr(largescale, "available", lambda: False)
+    env = forced("paper")
+    p = TimeJerkProblem.from_environment(env, k_t=1.0)
+    lines = []
+    from alcpso.solvers.recommended import recommended
+
+    r = recommended(p, env.recommended, env.sqp, seed=1, say=lines.append)
+    assert r.message.startswith("recommended: SLSQP") and r.feasible
+    assert len(lines) == 1 and 'pip install "alcpso[dense]"' in lines[0]
+    ref = solve(p, env=problems.task("paper"), seed=1)
+    assert np.array_equal(r.h, ref.h)
+
+
+def test_an_answer_outside_the_limits_falls_back_to_slsqp(monkeypatch):
+    env = forced("paper")
+    p = TimeJerkProblem.from_environment(env, k_t=1.0)
+    real = largescale.run
+
+    def outside(*args, **kwargs):
+        a = real(*args, **kwargs)
+        return replace(a, h=a.h * 0.9, max_violation=1.0)
+
+    monkeypatch.setattr(largescale, "run", outside)
+    r = solve(p, env=env, seed=1)
+    assert r.message.startswith("recommended: SLSQP") and r.max_violation <= 1e-7
+
+
+def test_a_task_too_big_for_memory_is_refused_before_any_work(monkeypatch):
+    with pytest.raises(InputError, match=r"100000 intervals x 6 joints\) needs about 60.2 GB"):
+        largescale.check_memory(100_000, 6, available_bytes=8e9)
+    largescale.check_memory(100, 6, available_bytes=8e9)
+    monkeypatch.setattr(largescale, "available_memory", lambda: 1e6)
+    monkeypatch.setattr(largescale, "Model", None)          # any work would fail differently
+    p = TimeJerkProblem.from_environment(problems.task("paper"), k_t=1.0)
+    with pytest.raises(InputError, match="needs about"):
+        largescale.run(p)
+
+
+def test_a_long_solve_prints_progress_lines(monkeypatch):
+    monkeypatch.setattr(largescale, "PROGRESS_S", 0.0)
+    lines = []
+    p = TimeJerkProblem.from_environment(problems.task("circle_25"), k_t=1.0)
+    a = largescale.run(p, say=lines.append)
+    assert len(lines) == a.iterations + a.rounds              # IPOPT calls back once per iteration and at the start
+    assert lines[-1].startswith(f"large-scale: iteration {len(lines)}, f = ")
+    assert float(lines[-1].split("f = ")[1].split(",")[0]) == pytest.approx(a.objective, rel=1e-5)
