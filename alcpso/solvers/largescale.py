@@ -102,7 +102,7 @@ def start_h(problem: TimeJerkProblem, fill: float) -> np.ndarray:
 
 
 def _progress_callback(nx: int, ng: int, say):
-    """A CasADi iteration callback that calls ``say(iteration, f, x, g)`` at every IPOPT iteration."""
+    """A CasADi iteration callback: ``say(f, x, g)`` at every IPOPT iteration; a nonzero return stops IPOPT."""
     import casadi as ca
 
     class Progress(ca.Callback):
@@ -133,8 +133,7 @@ def _progress_callback(nx: int, ng: int, say):
             return ca.Sparsity(0, 0)
 
         def eval(self, arg):
-            say(float(arg[1]), np.asarray(arg[0]).ravel(), np.asarray(arg[2]).ravel())
-            return [0]
+            return [say(float(arg[1]), np.asarray(arg[0]).ravel(), np.asarray(arg[2]).ravel())]
 
     return Progress()
 
@@ -142,8 +141,7 @@ def _progress_callback(nx: int, ng: int, say):
 class Model:
     """The NLP of one task, built once: ``solve(h0, sign)`` runs IPOPT with the vertex cuts of ``sign``."""
 
-    def __init__(self, problem: TimeJerkProblem, margin: float, tol: float, max_iter: int,
-                 progress=None):
+    def __init__(self, problem: TimeJerkProblem, margin: float, tol: float, max_iter: int, iteration=None):
         import casadi as ca
 
         t0 = time.perf_counter()
@@ -162,8 +160,9 @@ class Model:
         h = ca.SX.sym("h", 1, n)
         Mi = ca.SX.sym("M", N, n - 1)
         qv = ca.SX.sym("qv", N, 2)
+        c = ca.SX.sym("c", 1, n)                                         # c_i = h_0 + ... + h_i
         sig = ca.SX.sym("sigma", N, n)
-        x = ca.vertcat(ca.vec(h), ca.vec(Mi), ca.vec(qv))
+        x = ca.vertcat(ca.vec(h), ca.vec(Mi), ca.vec(qv), ca.vec(c))
         Z = ca.SX.zeros(N, 1)
         M = ca.horzcat(Z, Mi, Z)                                         # (N, n + 1)
         q = ca.horzcat(ca.DM(W[:, :1]), qv[:, 0], ca.DM(W[:, 1:-1]), qv[:, 1], ca.DM(W[:, -1:]))
@@ -178,26 +177,31 @@ class Model:
         Jc = ca.repmat(ca.DM(J[:, None]), 1, n)
         rows = [ca.horzcat(v0[:, :1], v1[:, :-1] - v0[:, 1:], v1[:, -1:]),   # spline conditions = 0
                 Jc * H - dM, Jc * H + dM,                                  # jerk >= 0
-                ca.sum2(h),                                                # <= T_m
+                c - ca.horzcat(0, c[:, :-1]) - h,                          # = 0; c_{n-1} <= T_m a bound
                 v0 / Vc,                                                   # knot velocity in [-1, 1]
                 (-2 * sig * dM * (Vc - sig * v0) - H * M0 * M0) / (Vc * Vc)]   # vertex cuts
         g = ca.vertcat(*[ca.vec(r) for r in rows])
         inf = np.inf
-        sizes = [N * (n + 1), N * n, N * n, 1, N * n, N * n]
-        lo = [0.0, 0.0, 0.0, -inf, -1.0, -inf]
-        hi = [0.0, inf, inf, lim.total_time_s, 1.0, inf]
+        sizes = [N * (n + 1), N * n, N * n, n, N * n, N * n]
+        lo = [0.0, 0.0, 0.0, 0.0, -1.0, -inf]
+        hi = [0.0, inf, inf, 0.0, 1.0, inf]
         self.lbg = np.concatenate([np.full(s, v) for s, v in zip(sizes, lo)])
         self.ubg = np.concatenate([np.full(s, v) for s, v in zip(sizes, hi)])
         self.cut_rows = sum(sizes[:-1]) + np.arange(N * n).reshape(n, N).T     # (N, n)
+        # An inactive cut keeps a finite lower bound that it can never reach (its row is then
+        # -h M0^2 / V^2 >= -T_m A^2 / V^2): a free row would leave IPOPT a slack without a barrier.
+        self.cut_off = np.repeat(-10.0 * lim.total_time_s * (A / V) ** 2 - 1.0, n).reshape(N, n)
         amax = np.tile(A[:, None], (1, n - 1)).ravel("F")
-        self.lbx = np.concatenate([np.full(n, MIN_H), -amax, np.full(2 * N, -inf)])
-        self.ubx = np.concatenate([np.full(n, lim.total_time_s), amax, np.full(2 * N, inf)])
+        T = lim.total_time_s
+        self.lbx = np.concatenate([np.full(n, MIN_H), -amax, np.full(2 * N, -inf), np.full(n, 0.0)])
+        self.ubx = np.concatenate([np.full(n, T), amax, np.full(2 * N, inf), np.full(n, T)])
         opts = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes", "ipopt.tol": tol,
                 "ipopt.acceptable_tol": 1e-7, "ipopt.max_iter": max_iter, "ipopt.mu_init": 0.1,
-                "ipopt.constr_viol_tol": 1e-10, "ipopt.bound_relax_factor": 0.0}
+                "ipopt.constr_viol_tol": 1e-10, "ipopt.bound_relax_factor": 0.0,
+                "ipopt.mumps_pivot_order": 6}
         self.iteration = 0
-        if progress is not None:
-            self._callback = _progress_callback(x.shape[0], g.shape[0], progress)
+        if iteration is not None:
+            self._callback = _progress_callback(x.shape[0], g.shape[0], iteration)
             opts["iteration_callback"] = self._callback
         self.solver = ca.nlpsol("largescale", "ipopt", {"x": x, "f": f, "g": g, "p": ca.vec(sig)}, opts)
         self.build_s = time.perf_counter() - t0
@@ -205,12 +209,23 @@ class Model:
     def x0(self, h0: np.ndarray) -> np.ndarray:
         """The NLP's start at durations h0: the spline of h0 fills the knot accelerations."""
         k = spline.solve(h0[None], self.problem.waypoints)
-        return np.concatenate([h0, k.M[0][:, 1:-1].ravel("F"), k.q[0][:, [1, self.n - 1]].ravel("F")])
+        return np.concatenate([h0, k.M[0][:, 1:-1].ravel("F"), k.q[0][:, [1, self.n - 1]].ravel("F"),
+                               np.cumsum(h0)])
+
+    def lower(self, sign: np.ndarray) -> np.ndarray:
+        """The rows' lower bounds with the cuts of ``sign`` on."""
+        lbg = self.lbg.copy()
+        lbg[self.cut_rows] = np.where(sign != 0, 0.0, self.cut_off)
+        return lbg
+
+    def violation(self, x: np.ndarray, g: np.ndarray, sign: np.ndarray) -> float:
+        """The NLP's max violation of rows and bounds at (x, g)."""
+        return max(float(np.max(np.maximum(self.lower(sign) - g, g - self.ubg), initial=0.0)),
+                   float(np.max(np.maximum(self.lbx - x, x - self.ubx), initial=0.0)))
 
     def solve(self, x0: np.ndarray, sign: np.ndarray) -> tuple[np.ndarray, int, str]:
         """IPOPT from x0 with the cuts of ``sign`` ((N, n) of -1, 0, +1): (x, iterations, status)."""
-        lbg = self.lbg.copy()
-        lbg[self.cut_rows] = np.where(sign != 0, 0.0, -np.inf)
+        lbg = self.lower(sign)
         sol = self.solver(x0=x0, lbx=self.lbx, ubx=self.ubx, lbg=lbg, ubg=self.ubg, p=sign.ravel("F"))
         st = self.solver.stats()
         return np.array(sol["x"]).ravel(), int(st.get("iter_count", 0)), str(st.get("return_status", "?"))
@@ -266,28 +281,25 @@ def run(problem: TimeJerkProblem, margin: float = 1e-9, tol: float = 1e-9, max_i
     """
     check_memory(problem.intervals, problem.joints)
     t0 = time.perf_counter()
-    state = {"it": 0, "last": t0, "base": 0}
-    model_box = []
+    n, N = problem.intervals, problem.joints
+    state = {"it": 0, "last": t0, "sign": np.zeros((N, n))}
+    holder = []
 
-    def progress(fval, x, g):
+    def iteration(fval, x, g):
         state["it"] += 1
         now = time.perf_counter()
-        if say is not None and now - state["last"] >= PROGRESS_S:
-            m = model_box[0]
-            lbg = m.lbg.copy()
-            lbg[m.cut_rows] = np.where(state["sign"] != 0, 0.0, -np.inf)
-            viol = max(float(np.max(np.maximum(lbg - g, g - m.ubg), initial=0.0)),
-                       float(np.max(np.maximum(m.lbx - x, x - m.ubx), initial=0.0)))
+        if now - state["last"] >= PROGRESS_S:
+            viol = holder[0].violation(x, g, state["sign"])
             say(f"large-scale: iteration {state['it']}, f = {fval:.6g}, max violation {viol:.2e} "
                 f"(NLP rows), {now - t0:.1f} s")
             state["last"] = now
+        return 0
 
-    model = Model(problem, margin, tol, max_iter, progress=progress if say is not None else None)
-    model_box.append(model)
+    model = Model(problem, margin, tol, max_iter, iteration if say is not None else None)
+    holder.append(model)
     t1 = time.perf_counter()
-    n, N = problem.intervals, problem.joints
     x = model.x0(start_h(problem, 0.8))
-    sign = np.zeros((N, n))
+    sign = state["sign"]
     iters = rounds = 0
     while True:
         state["sign"] = sign
@@ -298,7 +310,7 @@ def run(problem: TimeJerkProblem, margin: float = 1e-9, tol: float = 1e-9, max_i
         if rounds > max_rounds:
             break
         up, down = vertex_flags(problem, h, flag_tol)
-        new = (up & (sign == 0)) | (down & (sign == 0))
+        new = (up | down) & (sign == 0)
         if not new.any():
             break
         sign = np.where(sign != 0, sign, np.where(up, 1.0, np.where(down, -1.0, 0.0)))
