@@ -19,6 +19,14 @@ Peers (the optional extra ``peers``: ``pip install "alcpso[peers]"``; scipy is a
   its own seed option (seed + 1: cma reads 0 as "from the clock"; it seeds numpy's global state),
   stopped at the budget (``maxfevals``), no output files.
 
+A gradient-based peer, for long tasks (``benchmarks/scaling.py``), outside the budgeted suite:
+
+- ``casadi_ipopt``: CasADi with IPOPT, as a robotics engineer would write it in an afternoon: SX
+  expressions, the exact Hessian, the simultaneous formulation (h, the knot accelerations and the
+  two virtual positions per joint as variables, the spline conditions as equality constraints), the
+  acceleration as bounds, jerk as rows, sum(h) <= T_m as a row, velocity bounded at ``samples``
+  points per interval; from the uniform start, tol 1e-8. Its answer is not repaired.
+
 Every peer searches the solvers' box (h_i in [lo_fraction T_m / n, T_m]) and is judged by
 re-evaluating its answer with ``problem.evaluate``, as every solver is.
 """
@@ -35,9 +43,10 @@ from typing import Any
 
 import numpy as np
 
+from . import spline
 from .errors import InputError
 from .problem import TimeJerkProblem
-from .schema import Environment
+from .schema import MIN_H, Environment
 from .solvers import FEASIBILITY_TOL, METHODS
 
 PENALTY = 1e4
@@ -46,7 +55,8 @@ PARTICLES = 40
 PEERS = ("de", "cma", "pyswarms")
 LABELS = {"recommended": "recommended (alcpso solve)", "alcpso": "ALCPSO (paper settings)",
           "penalty": "CPSO + interior penalty", "sqp": "SQP (uniform start)", "multistart": "multi-start SQP",
-          "de": "scipy differential_evolution", "cma": "CMA-ES (cma)", "pyswarms": "pyswarms + static penalty"}
+          "de": "scipy differential_evolution", "cma": "CMA-ES (cma)", "pyswarms": "pyswarms + static penalty",
+          "casadi": "CasADi + IPOPT (velocity sampled)"}
 
 
 def _box(problem, lo_fraction: float):
@@ -233,6 +243,68 @@ def cma_es(problem: TimeJerkProblem, lo_fraction: float, seed: int, budget: int,
         if f[i] < best_f:
             best_x, best_f = X[i].copy(), float(f[i])
     return best_x, count.nfev, f"population {es.popsize}, {es.countiter} generations"
+
+
+def casadi_ipopt(problem: TimeJerkProblem, samples: int = 10, tol: float = 1e-8,
+                 max_iter: int = 3000) -> tuple[np.ndarray, int, str]:
+    """CasADi + IPOPT on the simultaneous formulation with velocity sampled at ``samples`` points per
+    interval (ends included); re-judge its h with ``problem.evaluate`` (between samples it may exceed).
+
+    Returns
+    -------
+    (h, iterations, note): IPOPT's h, its iteration count, its status and the build time.
+
+    Examples
+    --------
+    >>> from alcpso import load, TimeJerkProblem, peers
+    >>> p = TimeJerkProblem.from_environment(load(), k_t=0.5)
+    >>> h, nit, note = peers.casadi_ipopt(p)
+    >>> round(float(p.evaluate(h[None]).objective[0]), 2)
+    81.58
+    """
+    ca = _need("casadi")
+    t0 = time.perf_counter()
+    W = problem.waypoints
+    N, K = W.shape
+    n = K + 1
+    lim = problem.limits
+    V, A, J = (np.asarray(v, float)[:, None] for v in (lim.velocity_deg_s, lim.acceleration_deg_s2,
+                                                        lim.jerk_deg_s3))
+    h = ca.SX.sym("h", 1, n)
+    Mi = ca.SX.sym("M", N, n - 1)
+    qv = ca.SX.sym("qv", N, 2)
+    x = ca.vertcat(ca.vec(h), ca.vec(Mi), ca.vec(qv))
+    M = ca.horzcat(ca.SX.zeros(N, 1), Mi, ca.SX.zeros(N, 1))
+    q = ca.horzcat(ca.DM(W[:, :1]), qv[:, 0], ca.DM(W[:, 1:-1]), qv[:, 1], ca.DM(W[:, -1:]))
+    H = ca.repmat(h, N, 1)
+    M0, M1 = M[:, :-1], M[:, 1:]
+    dM = M1 - M0
+    v0 = (q[:, 1:] - q[:, :-1]) / H - H * (2 * M0 + M1) / 6
+    v1 = (q[:, 1:] - q[:, :-1]) / H + H * (M0 + 2 * M1) / 6
+    kj = problem.alpha * (1.0 - problem.k_t)
+    f = problem.k_t * N * ca.sum2(h) + kj * ca.sum1(ca.sum2(dM * dM / H))
+    Vc, Jc = ca.repmat(ca.DM(V), 1, n), ca.repmat(ca.DM(J), 1, n)
+    rows = [(ca.horzcat(v0[:, :1], v1[:, :-1] - v0[:, 1:], v1[:, -1:]), 0.0, 0.0),
+            (Jc * H - dM, 0.0, np.inf), (Jc * H + dM, 0.0, np.inf), (ca.sum2(h), -np.inf, lim.total_time_s)]
+    for tau in np.linspace(0.0, 1.0, samples):
+        rows.append(((v0 + H * (M0 * tau + dM * (tau * tau / 2))) / Vc, -1.0, 1.0))
+    g = ca.vertcat(*[ca.vec(r) for r, _, _ in rows])
+    lbg = np.concatenate([np.full(ca.vec(r).shape[0], lo) for r, lo, _ in rows])
+    ubg = np.concatenate([np.full(ca.vec(r).shape[0], hi) for r, _, hi in rows])
+    amax = np.tile(A, (1, n - 1)).ravel("F")
+    lbx = np.concatenate([np.full(n, MIN_H), -amax, np.full(2 * N, -np.inf)])
+    ubx = np.concatenate([np.full(n, lim.total_time_s), amax, np.full(2 * N, np.inf)])
+    solver = ca.nlpsol("peer", "ipopt", {"x": x, "f": f, "g": g},
+                       {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes", "ipopt.tol": tol,
+                        "ipopt.max_iter": max_iter})
+    build = time.perf_counter() - t0
+    h0 = problem.uniform_start()
+    k = spline.solve(h0[None], W)
+    x0 = np.concatenate([h0, k.M[0][:, 1:-1].ravel("F"), k.q[0][:, [1, n - 1]].ravel("F")])
+    sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+    stats = solver.stats()
+    hs = np.clip(np.array(sol["x"]).ravel()[:n], MIN_H, None)
+    return hs, int(stats.get("iter_count", 0)), f"IPOPT {stats.get('return_status', '?')}, build {build:.2f} s"
 
 
 class Traced:

@@ -89,3 +89,16 @@ def test_a_long_solve_prints_progress_lines(monkeypatch):
     assert len(lines) == a.iterations + a.rounds              # IPOPT calls back once per iteration and at the start
     assert lines[-1].startswith(f"large-scale: iteration {len(lines)}, f = ")
     assert float(lines[-1].split("f = ")[1].split(",")[0]) == pytest.approx(a.objective, rel=1e-5)
+
+
+def test_the_casadi_peer_is_rejudged_exactly_and_its_samples_miss_the_velocity_peaks():
+    from alcpso import peers
+
+    p = TimeJerkProblem.from_environment(problems.task("circle_49"), k_t=1.0)
+    h, nit, note = peers.casadi_ipopt(p)
+    e = p.evaluate(h[None])
+    ours = largescale.run(p)
+    assert note.startswith("IPOPT Solve_Succeeded") and nit > 0
+    # Sampled at 10 points per interval, the velocity between samples exceeds the limit (3 deg/s) a little.
+    assert 1e-6 < e.max_violation[0] < 1e-2 * 3.0
+    assert ours.max_violation <= 1e-7 and abs(e.objective[0] - ours.objective) <= 1e-3 * ours.objective
