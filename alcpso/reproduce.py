@@ -35,7 +35,7 @@ NOTEBOOK_DIR = resources.notebooks()
 # 07 runs before 06: it reads the best-known optimum from the runs of 03-05, and 06 summarises it.
 NOTEBOOKS = ("01_inverse_kinematics", "02_initial_trajectory", "03_alcpso", "04_interior_penalty", "05_sqp",
              "07_robustness", "06_summary", "08_benchmark_suite",
-             "09_path_accuracy", "10_controller", "11_pareto")
+             "09_path_accuracy", "10_controller", "11_pareto", "12_scaling")
 MANIFEST = ".alcpso-reproduce.json"   # what earlier runs wrote into the output folder (relative paths)
 STAGING_PREFIX = ".staging-"
 PID = ".pid"                           # in a staging folder: the process that made it
@@ -59,10 +59,11 @@ BUDGETS: dict[str, dict[str, dict[str, int]]] = {
 # Notebook parameters per budget, for notebooks whose cost is not in the environment's settings:
 # 08's grid is its size (alcpso.report.suite.SIZES; full runs its quick size, a few minutes, its full size
 # is a parameter); 11_pareto's points of each scheme, the denser front of its best-known front, NSGA-II's
-# population.
+# population; 12_scaling's sizes n.
 NOTEBOOK_BUDGETS: dict[str, dict[str, dict]] = {
     "full": {"08_benchmark_suite": {"size": "quick"}},
-    "quick": {"08_benchmark_suite": {"size": "tiny"}, "11_pareto": {"points": 9, "best_points": 0, "pop_size": 50}},
+    "quick": {"08_benchmark_suite": {"size": "tiny"}, "11_pareto": {"points": 9, "best_points": 0, "pop_size": 50},
+              "12_scaling": {"sizes": [8, 50, 100]}},
 }
 
 

@@ -27,7 +27,8 @@ SMALL = {"alcpso": {"k_max": 10, "nu_max": 3}, "penalty": {"k_max": 10, "nu_max"
 # tasks whatever the environment (tests/test_notebooks.py runs it), so it is left out here.
 PARAMETERS = {"09_path_accuracy": {"plan_points": [5, 9], "spatial_task": None}, "10_controller": {"grid": 100},
               "11_pareto": {"points": 3, "best_points": 0, "nsga_factors": []}}
-NOT_PER_TASK = {"08_benchmark_suite"}
+# 12 solves growing random tasks and the environment's path at many sizes: a benchmark, not a per-task check.
+NOT_PER_TASK = {"08_benchmark_suite", "12_scaling"}
 
 
 def readme_example(tmp_path: Path) -> Path:

@@ -34,7 +34,8 @@ SMALL = {"alcpso": {"k_max": 15, "nu_max": 4}, "penalty": {"k_max": 15, "nu_max"
          "seeds": {"robustness": 2}}
 # 07's defaults are a study (30 seeds x 10 runs), not a test: with its own defaults it runs 2 seeds here
 NOT_DEFAULT = {"07_robustness": {"seeds": 2}, "08_benchmark_suite": {"size": "tiny"},
-               "11_pareto": {"points": 3, "best_points": 0, "nsga_factors": [], "workers": 1}}
+               "11_pareto": {"points": 3, "best_points": 0, "nsga_factors": [], "workers": 1},
+               "12_scaling": {"sizes": [8, 50]}}
 ENV = load()
 LABELS = [report.kt_label(k) for k in ENV.objective.k_t]
 
