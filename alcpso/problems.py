@@ -23,13 +23,24 @@ LIMIT_FACTORS = (0.55, 0.9)
 TIME_FACTOR = 2.0
 
 
-def suite() -> list[Path]:
+# Dense tasks (hundreds to a thousand intervals): the large-scale path's, certified by IPOPT
+# (benchmarks/best_known.py --dense). suite() leaves them out unless asked, so that what loops over the
+# suite (tests, 08_benchmark_suite, SLSQP's best-known) stays fast.
+DENSE = ("circle_193", "circle_385", "circle_999", "random_6x200")
+
+
+def suite(dense: bool = False) -> list[Path]:
     """The suite's task files, sorted by name.
+
+    Parameters
+    ----------
+    dense : bool
+        Include the DENSE tasks (hundreds of intervals).
 
     Returns
     -------
     list of pathlib.Path
-        Every ``*.toml`` under the shipped ``data/problems/``.
+        Every ``*.toml`` under the shipped ``data/problems/`` (the DENSE ones only if ``dense``).
 
     Examples
     --------
@@ -37,7 +48,7 @@ def suite() -> list[Path]:
     >>> "paper" in [p.stem for p in problems.suite()]
     True
     """
-    return sorted(resources.data("problems").glob("*.toml"))
+    return sorted(p for p in resources.data("problems").glob("*.toml") if dense or p.stem not in DENSE)
 
 
 def task(name: str) -> schema.Environment:
@@ -58,7 +69,7 @@ def task(name: str) -> schema.Environment:
     >>> problems.task("five_joint").joints
     5
     """
-    files = {p.stem: p for p in suite()}
+    files = {p.stem: p for p in suite(dense=True)}
     if name not in files:
         raise InputError(f"unknown suite task {name!r} (known: {', '.join(files)})")
     return environment.load(files[name])

@@ -8,6 +8,13 @@ Per task and weighting: SLSQP from the uniform start, from ``starts - 1`` points
 direction scaled into its feasible segment, ``space.FeasibleSampler``), every constraint given to SLSQP
 (no screening); the best point whose max violation is <= 1e-7 (rounding) is kept. With ``--only`` the other rows
 of an existing file are kept. Progress goes to stderr.
+
+The dense tasks (``problems.DENSE``, hundreds of intervals; dense SLSQP would take hours) are certified
+with ``--dense`` by IPOPT on the sparse formulation (``alcpso.solvers.largescale``, every limit exact)
+from several starts: the plan-shaped start at 0.6, 0.8 and 0.95 T_m and the uniform start; the best
+point whose exact max violation (``problem.evaluate``) is <= 1e-7 is kept, the other rows are kept.
+
+    .venv/bin/python benchmarks/best_known.py --dense [--only circle_193]
 """
 
 from __future__ import annotations
@@ -55,25 +62,46 @@ def certify(name: str, k_t: float, starts: int, seed: int) -> dict:
             "starts": 2 * starts, "h": json.dumps([float(f"{v:.12g}") for v in best])}
 
 
+def certify_dense(name: str, k_t: float) -> dict:
+    """The best strictly feasible IPOPT answer from several starts on one dense (task, K_T): its CSV row."""
+    from alcpso.solvers import largescale
+
+    p = TimeJerkProblem.from_environment(problems.task(name), k_t=k_t)
+    starts = [largescale.start_h(p, fill) for fill in (0.6, 0.8, 0.95)] + [p.uniform_start()]
+    answers = [largescale.run(p, h0=h0) for h0 in starts]
+    for a in answers:
+        log(f"  {name} K_T={k_t:g}: f = {a.objective:.10g}, max violation {a.max_violation:.1e}, "
+            f"{a.iterations} it, {a.build_s + a.solve_s:.1f} s")
+    best = min((a for a in answers if a.max_violation <= STRICT), key=lambda a: a.objective)
+    e = p.evaluate(best.h[None])
+    return {"task": name, "k_t": k_t, "objective": f"{e.objective[0]:.10g}", "total_time": f"{e.total_time[0]:.10g}",
+            "jerk_integral": f"{e.jerk_integral[0]:.10g}", "max_violation": f"{e.max_violation[0]:.3g}",
+            "starts": len(starts), "h": json.dumps([float(f"{v:.12g}") for v in best.h])}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--starts", type=int, default=48)
     ap.add_argument("--seed", type=int, default=2017)
     ap.add_argument("--only", default=None)
+    ap.add_argument("--dense", action="store_true", help="certify the dense tasks (IPOPT) instead")
     args = ap.parse_args(argv)
     target = resources.data("problems", "best_known.csv")
-    names = [p.stem for p in problems.suite()]
-    only = names if args.only is None else args.only.split(",")
+    names = [p.stem for p in problems.suite(dense=True)]
+    own = list(problems.DENSE) if args.dense else [n for n in names if n not in problems.DENSE]
+    only = own if args.only is None else args.only.split(",")
     rows = {}
-    if args.only is not None and target.exists():
+    if target.exists():                            # the rows not made now are kept
         rows = {(r["task"], float(r["k_t"])): r for r in problems.read_best_known_rows()}
     for name in only:
         for k_t in K_T:
             t0 = time.perf_counter()
-            rows[(name, k_t)] = certify(name, k_t, args.starts, args.seed)
+            dense = name in problems.DENSE
+            rows[(name, k_t)] = certify_dense(name, k_t) if dense else certify(name, k_t, args.starts, args.seed)
             log(f"{name} K_T={k_t:g}: f = {rows[(name, k_t)]['objective']} ({time.perf_counter() - t0:.1f} s)")
     out = io.StringIO()
-    out.write(f"# made by: .venv/bin/python benchmarks/best_known.py --starts {args.starts} --seed {args.seed}\n")
+    out.write(f"# made by: .venv/bin/python benchmarks/best_known.py --starts {args.starts} --seed {args.seed}; "
+              "the dense tasks by: .venv/bin/python benchmarks/best_known.py --dense\n")
     w = csv.DictWriter(out, fieldnames=FIELDS, lineterminator="\n")
     w.writeheader()
     for name in names:

@@ -14,7 +14,7 @@ for each n of --sizes and each K_T of --kts. Solvers, in one run:
 
 Every answer is re-judged by ``problem.evaluate`` (exact: every knot, every interior velocity peak);
 the gap is f over the least f of the exactly feasible answers (max violation <= 1e-7) of the same row,
-minus one. Wall times are medians of --reps runs (one run from --one-rep-from intervals on).
+minus one. Wall times are medians of --reps runs (one run from --one-rep-from intervals on, and for ALCPSO).
 
 Usage: ``python benchmarks/scaling.py [--sizes 8,50,100,200,400,1000] [--kts 1,0.5,0] [--reps 3]``
 """
@@ -102,7 +102,8 @@ def main(argv=None) -> int:
                     if n > limit.get(s, n):
                         skipped.add((s, limit[s]))
                         continue
-                    r = {"task": name, "n": n, "k_t": k_t, "solver": s, **measure(s, problem, env, reps)}
+                    k = 1 if s == "alcpso" else reps            # seconds a run; its time varies little
+                    r = {"task": name, "n": n, "k_t": k_t, "solver": s, **measure(s, problem, env, k)}
                     got.append(r)
                     log(f"{name} n={n} K_T={k_t:g} {s}: {r['wall_s']:.2f} s, f={r['objective']:.10g}, "
                         f"viol={r['max_violation']:.1e} ({r['note']})")

@@ -16,7 +16,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from alcpso import load, paper, reproduce, resources
+from alcpso import load, paper, problems, reproduce, resources
 
 pytestmark = pytest.mark.slow  # the notebooks on tasks other than the paper's
 
@@ -41,8 +41,15 @@ def readme_example(tmp_path: Path) -> Path:
     return f
 
 
-def environments_in_data() -> list[Path]:
-    return sorted(p for p in resources.data().rglob("*.toml") if "[limits]" in p.read_text(encoding="utf-8"))
+def environments_in_data() -> list:
+    """Every environment file in data/; the dense tasks (problems.DENSE, hundreds of intervals) as skips:
+    every notebook at that size is a benchmark (12_scaling and benchmarks/scaling.py cover them)."""
+    out = []
+    for p in sorted(p for p in resources.data().rglob("*.toml") if "[limits]" in p.read_text(encoding="utf-8")):
+        dense = p.parent.name == "problems" and p.stem in problems.DENSE
+        out.append(pytest.param(p, marks=pytest.mark.skip(reason="dense task: 12_scaling covers it")) if dense
+                   else p)
+    return out
 
 
 def run_suite(env_file: Path, out: Path) -> dict[str, str]:

@@ -101,6 +101,16 @@ def start_h(problem: TimeJerkProblem, fill: float) -> np.ndarray:
     return h * (fill * problem.limits.total_time_s / h.sum())
 
 
+def default_start(problem: TimeJerkProblem) -> np.ndarray:
+    """The plan-shaped start at 0.8 T_m for minimum time (K_T = 1), else the uniform start.
+
+    Measured (circle, 400 intervals): at K_T = 1 the plan's shape takes 183 IPOPT iterations, the uniform
+    start 287; at K_T = 0.5 and 0 the uniform start takes 23 and 22 against 57 and 58, and ends lower
+    (by 1e-6 relative at K_T = 0: from the plan's shape IPOPT stops at a slightly worse point).
+    """
+    return start_h(problem, 0.8) if problem.k_t == 1.0 else problem.uniform_start()
+
+
 def _progress_callback(nx: int, ng: int, say):
     """A CasADi iteration callback: ``say(f, x, g)`` at every IPOPT iteration; a nonzero return stops IPOPT."""
     import casadi as ca
@@ -264,12 +274,13 @@ def vertex_flags(problem: TimeJerkProblem, h: np.ndarray, tol: float) -> tuple[n
 
 
 def run(problem: TimeJerkProblem, margin: float = 1e-9, tol: float = 1e-9, max_iter: int = 500,
-        max_rounds: int = 6, flag_tol: float = 1e-3, say=None) -> Answer:
+        max_rounds: int = 6, flag_tol: float = 1e-3, say=None, h0: np.ndarray | None = None) -> Answer:
     """Solve ``problem`` on the large-scale path; the answer is judged by ``problem.evaluate``.
 
     Rounds: IPOPT with every knot velocity and no interior one; then a cut on every interval whose exact
     interior velocity extremum comes within ``flag_tol`` of its limit, and IPOPT again from the last
-    point; until no interval is new. ``say(line)`` gets a progress line every few seconds.
+    point; until no interval is new. ``say(line)`` gets a progress line every few seconds. ``h0``: the
+    start (default: ``default_start``).
 
     Examples
     --------
@@ -298,7 +309,7 @@ def run(problem: TimeJerkProblem, margin: float = 1e-9, tol: float = 1e-9, max_i
     model = Model(problem, margin, tol, max_iter, iteration if say is not None else None)
     holder.append(model)
     t1 = time.perf_counter()
-    x = model.x0(start_h(problem, 0.8))
+    x = model.x0(default_start(problem) if h0 is None else problem.check_h(h0)[0])
     sign = state["sign"]
     iters = rounds = 0
     while True:
