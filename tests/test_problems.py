@@ -80,3 +80,18 @@ def test_best_known_covers_every_suite_task_and_weighting_and_is_feasible():
             e = p.evaluate(h)
             assert e.max_violation[0] <= 1e-4
             assert e.objective[0] == pytest.approx(bk[(path.stem, k_t)], rel=1e-9)
+
+
+def test_dense_tasks_are_left_out_of_the_suite_unless_asked_and_have_certified_best_known_values():
+    dense = set(problems.DENSE)
+    assert not dense & {p.stem for p in problems.suite()}
+    assert dense <= {p.stem for p in problems.suite(dense=True)}
+    rows = {(r["task"], float(r["k_t"])): r for r in problems.read_best_known_rows()}
+    for name in ("circle_193", "random_6x200"):         # the two smaller ones, re-judged exactly here
+        env = problems.task(name)
+        for k_t in (1.0, 0.5, 0.0):
+            p = TimeJerkProblem.from_environment(env, k_t=k_t)
+            e = p.evaluate(np.array(json.loads(rows[(name, k_t)]["h"]))[None])
+            assert e.max_violation[0] <= 1e-7
+            assert e.objective[0] == pytest.approx(float(rows[(name, k_t)]["objective"]), rel=1e-9)
+    assert all((name, k) in rows for name in dense for k in (1.0, 0.5, 0.0))
