@@ -257,9 +257,10 @@ def pull_inside(problem: TimeJerkProblem, h: np.ndarray) -> tuple[np.ndarray, fl
     return h * hi, hi
 
 
-def vertex_flags(problem: TimeJerkProblem, h: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
+def vertex_flags(problem: TimeJerkProblem, h: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(N, n) masks of the intervals whose interior velocity extremum lies inside the interval and beyond
-    (1 - tol) V: a maximum (concave interval) for the first, a minimum (convex) for the second."""
+    (1 - tol) V: a maximum (concave interval) for the first, a minimum (convex) for the second; and the
+    sign (+1 concave, -1 convex, 0 none) of the intervals whose extremum lies inside at all."""
     k = spline.solve(h[None], problem.waypoints)
     M, q = k.M[0], k.q[0]
     hh = h[None]
@@ -270,7 +271,8 @@ def vertex_flags(problem: TimeJerkProblem, h: np.ndarray, tol: float) -> tuple[n
     with np.errstate(divide="ignore", invalid="ignore"):
         vstar = np.where(inside, v0 - hh * M0 * M0 / (2 * dM), v0)
     V = np.asarray(problem.limits.velocity_deg_s, float)[:, None] * (1.0 - tol)
-    return inside & (dM < 0) & (vstar > V), inside & (dM > 0) & (vstar < -V)
+    shape = np.where(inside, np.where(dM < 0, 1.0, -1.0), 0.0)
+    return inside & (dM < 0) & (vstar > V), inside & (dM > 0) & (vstar < -V), shape
 
 
 def run(problem: TimeJerkProblem, margin: float = 1e-9, tol: float = 1e-9, max_iter: int = 500,
@@ -320,11 +322,15 @@ def run(problem: TimeJerkProblem, margin: float = 1e-9, tol: float = 1e-9, max_i
         h = np.maximum(x[:n], MIN_H)
         if rounds > max_rounds:
             break
-        up, down = vertex_flags(problem, h, flag_tol)
+        up, down, shape = vertex_flags(problem, h, flag_tol)
         new = (up | down) & (sign == 0)
-        if not new.any():
+        # A cut whose interval no longer has its extremum inside, with the cut's convexity, bounds the
+        # parabola's vertex outside the interval: it over-restricts (a higher f, or no feasible point
+        # at all), so it is dropped and the round is solved again.
+        stale = (sign != 0) & (shape != sign)
+        if not (new.any() or stale.any()):
             break
-        sign = np.where(sign != 0, sign, np.where(up, 1.0, np.where(down, -1.0, 0.0)))
+        sign = np.where(new, np.where(up, 1.0, -1.0), np.where(stale, 0.0, sign))
     h, c = pull_inside(problem, h)
     e = problem.evaluate(h[None])
     return Answer(h, float(e.objective[0]), float(e.max_violation[0]), t1 - t0, time.perf_counter() - t1,
