@@ -26,7 +26,9 @@ SMALL = {"alcpso": {"k_max": 10, "nu_max": 3}, "penalty": {"k_max": 10, "nu_max"
 # Smaller sweeps than reproduce's, so that a dozen tasks stay within seconds each; 08 runs the suite's own
 # tasks whatever the environment (tests/test_notebooks.py runs it), so it is left out here.
 PARAMETERS = {"09_path_accuracy": {"plan_points": [5, 9], "spatial_task": None}, "10_controller": {"grid": 100},
-              "11_pareto": {"points": 3, "best_points": 0, "nsga_factors": []}}
+              "11_pareto": {"points": 3, "best_points": 0, "nsga_factors": []},
+              # the task's own path only (test_notebooks runs the notebook's own tasks), adaptively, at 2 mm
+              "13_tolerance": {"tasks": [], "placements": ["adaptive"], "tolerances": [2.0]}}
 # 12 solves growing random tasks and the environment's path at many sizes: a benchmark, not a per-task check.
 NOT_PER_TASK = {"08_benchmark_suite", "14_scaling"}
 

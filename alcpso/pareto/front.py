@@ -68,8 +68,8 @@ def limited(problem: TimeJerkProblem, tau: float, k_t: float = 0.0) -> TimeJerkP
     >>> limited(alcpso.TimeJerkProblem.from_environment(alcpso.load()), 40.0).limits.total_time_s
     40.0
     """
-    return TimeJerkProblem(problem.waypoints, replace(problem.limits, total_time_s=float(tau)), problem.alpha,
-                           float(k_t))
+    # replace keeps everything else of the task, its dynamics and energy weight included
+    return replace(problem, limits=replace(problem.limits, total_time_s=float(tau)), k_t=float(k_t))
 
 
 

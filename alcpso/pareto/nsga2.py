@@ -58,14 +58,15 @@ def nsga2(env: Environment, evaluations: int, seed: int, pop_size: int = 100) ->
     p = TimeJerkProblem.from_environment(env, k_t=0.0)
     lo, hi = box(p, env.sqp.lo_fraction)
     lim = p.limits
-    scale = np.concatenate([lim.velocity_deg_s, lim.acceleration_deg_s2, lim.jerk_deg_s3, [lim.total_time_s]])
+    scale = np.concatenate([lim.velocity_deg_s, lim.acceleration_deg_s2, lim.jerk_deg_s3, [lim.total_time_s],
+                            lim.torque_nm if p.torque_limited else []])      # g's rows, in problem's order
     n = p.intervals
 
     class TimeJerk(Problem):
         """The task as pymoo's vectorised problem: F = (Σh, J), G = g scaled by the limits."""
 
         def __init__(self):
-            super().__init__(n_var=n, n_obj=2, n_ieq_constr=3 * p.joints + 1, xl=lo, xu=hi)
+            super().__init__(n_var=n, n_obj=2, n_ieq_constr=scale.size, xl=lo, xu=hi)
 
         def _evaluate(self, X, out, *args, **kwargs):
             e = p.evaluate(X)
