@@ -145,15 +145,20 @@ def report(rows, skipped, sizes, kts, argv) -> str:
     for r in rows:
         out.append(f"| {r['task']} | {r['n']} | {r['k_t']:g} | {r['solver']} | {r['wall_s']:.3f} | "
                    f"{r['objective']:.10g} | {r['max_violation']:.1e} | {r['gap']:.1e} | {r['note']} |")
-    out += ["", "## Recommended against CasADi + IPOPT (wall time ratio, median over K_T)", "",
-            "| task | n | recommended s | casadi s | ratio |", "|---|---|---|---|---|"]
+    ks = " / ".join(f"{k:g}" for k in kts)
+    out += ["", "## Recommended against CasADi + IPOPT (wall time ratio in each cell)", "",
+            f"| task | n | recommended s, K_T = {ks} | casadi s | ratio | worst ratio |", "|---|---|---|---|---|---|"]
     by = {}
     for r in rows:
-        by.setdefault((r["task"], r["n"]), {}).setdefault(r["solver"], []).append(r["wall_s"])
+        by.setdefault((r["task"], r["n"]), {}).setdefault(r["solver"], {})[r["k_t"]] = r["wall_s"]
     for (t, n), d in by.items():
         if "recommended" in d and "casadi" in d:
-            a, b = statistics.median(d["recommended"]), statistics.median(d["casadi"])
-            out.append(f"| {t} | {n} | {a:.3f} | {b:.3f} | {a / b:.2f} |")
+            common = [k for k in kts if k in d["recommended"] and k in d["casadi"]]
+            ratios = [d["recommended"][k] / d["casadi"][k] for k in common]
+            ours = " / ".join(f"{d['recommended'][k]:.2f}" for k in common)
+            theirs = " / ".join(f"{d['casadi'][k]:.2f}" for k in common)
+            each = " / ".join(f"{x:.2f}" for x in ratios)
+            out.append(f"| {t} | {n} | {ours} | {theirs} | {each} | {max(ratios):.2f} |")
     return "\n".join(out) + "\n"
 
 

@@ -71,11 +71,11 @@ def test_an_answer_outside_the_limits_falls_back_to_slsqp(monkeypatch):
 
 
 def test_a_task_too_big_for_memory_is_refused_before_any_work(monkeypatch):
-    with pytest.raises(InputError, match=r"100000 intervals x 6 joints\) needs about 60.2 GB"):
+    with pytest.raises(InputError, match=r"100000 intervals x 6 joints\) needs about 18.2 GB"):
         largescale.check_memory(100_000, 6, available_bytes=8e9)
     largescale.check_memory(100, 6, available_bytes=8e9)
     monkeypatch.setattr(largescale, "available_memory", lambda: 1e6)
-    monkeypatch.setattr(largescale, "Model", None)          # any work would fail differently
+    monkeypatch.setattr(largescale, "Nlp", None)            # any work would fail differently
     p = TimeJerkProblem.from_environment(problems.task("paper"), k_t=1.0)
     with pytest.raises(InputError, match="needs about"):
         largescale.run(p)
@@ -86,7 +86,7 @@ def test_a_long_solve_prints_progress_lines(monkeypatch):
     lines = []
     p = TimeJerkProblem.from_environment(problems.task("circle_25"), k_t=1.0)
     a = largescale.run(p, say=lines.append)
-    assert len(lines) == a.iterations + a.rounds              # IPOPT calls back once per iteration and at the start
+    assert len(lines) == a.iterations + a.starts             # IPOPT calls back once per iteration and at the start
     assert lines[-1].startswith(f"large-scale: iteration {len(lines)}, f = ")
     assert float(lines[-1].split("f = ")[1].split(",")[0]) == pytest.approx(a.objective, rel=1e-5)
 
@@ -102,3 +102,47 @@ def test_the_casadi_peer_is_rejudged_exactly_and_its_samples_miss_the_velocity_p
     # Sampled at 10 points per interval, the velocity between samples exceeds the limit (3 deg/s) a little.
     assert 1e-6 < e.max_violation[0] < 1e-2 * 3.0
     assert ours.max_violation <= 1e-7 and abs(e.objective[0] - ours.objective) <= 1e-3 * ours.objective
+
+
+def test_the_derivatives_match_finite_differences():
+    """The hand-written gradient, Jacobian and Hessian of the NLP against central differences."""
+    p = TimeJerkProblem.from_environment(problems.task("random_6x10"), k_t=0.5)
+    nlp = largescale.Nlp(p, 1e-9)
+    rng = np.random.default_rng(3)
+    x = nlp.x0(p.uniform_start() * rng.uniform(0.7, 1.3, p.intervals)) * rng.uniform(0.9, 1.1, nlp.nx)
+    lam = rng.normal(size=nlp.ng)
+    eps = 1e-6
+    E = np.eye(nlp.nx) * eps
+    grad = np.array([(nlp.objective(x + e) - nlp.objective(x - e)) / (2 * eps) for e in E])
+    assert np.allclose(nlp.gradient(x), grad, rtol=1e-5, atol=1e-6)
+    jac = np.array([(nlp.constraints(x + e) - nlp.constraints(x - e)) / (2 * eps) for e in E]).T
+    J = np.zeros((nlp.ng, nlp.nx))
+    for col in range(nlp.nx):
+        lo, hi = nlp.jac_colind[col], nlp.jac_colind[col + 1]
+        J[nlp.jac_row[lo:hi], col] = nlp.jacobian(x)[lo:hi]
+    assert np.allclose(J, jac, rtol=1e-5, atol=1e-6)
+
+    def lagrangian_gradient(y):
+        Jy = np.zeros((nlp.ng, nlp.nx))
+        v = nlp.jacobian(y)
+        for col in range(nlp.nx):
+            lo, hi = nlp.jac_colind[col], nlp.jac_colind[col + 1]
+            Jy[nlp.jac_row[lo:hi], col] = v[lo:hi]
+        return 2.0 * nlp.gradient(y) + Jy.T @ lam
+
+    hess = np.array([(lagrangian_gradient(x + e) - lagrangian_gradient(x - e)) / (2 * eps) for e in E])
+    H = np.zeros((nlp.nx, nlp.nx))
+    for col in range(nlp.nx):
+        lo, hi = nlp.hess_colind[col], nlp.hess_colind[col + 1]
+        H[nlp.hess_row[lo:hi], col] = nlp.hessian(x, 2.0, lam)[lo:hi]
+    assert np.all(nlp.hess_row <= np.repeat(np.arange(nlp.nx), np.diff(nlp.hess_colind)))   # upper triangle
+    H = H + np.triu(H, 1).T
+    assert np.allclose(H, hess, rtol=1e-4, atol=1e-5)
+
+
+def test_a_failed_first_start_tries_the_next_and_keeps_the_best():
+    p = TimeJerkProblem.from_environment(problems.task("circle_25"), k_t=1.0)
+    a = largescale.run(p, max_iter=3)
+    assert a.starts == 2 and a.status == "Maximum_Iterations_Exceeded" and a.iterations == 6
+    b = largescale.run(p)
+    assert b.starts == 1 and b.status in largescale.SUCCESS

@@ -223,9 +223,7 @@ class RecommendedSettings:
     large_tol : float
         IPOPT's tolerance on the large-scale path (its scaled NLP error, > 0).
     large_max_iter : int
-        IPOPT iterations of each solve on the large-scale path.
-    large_rounds : int
-        Rounds of vertex cuts on the large-scale path (each a warm IPOPT solve).
+        IPOPT iterations on the large-scale path.
     """
 
     pool: int
@@ -235,4 +233,3 @@ class RecommendedSettings:
     large_intervals: int = field(metadata={"minimum": 3})
     large_tol: float
     large_max_iter: int
-    large_rounds: int

@@ -100,18 +100,18 @@ def recommended(problem: TimeJerkProblem, settings: RecommendedSettings, sqp_set
     """
     t0 = time.perf_counter()
     extra = []
-    if problem.intervals >= settings.large_intervals:
+    # The large-scale NLP has no torque or energy terms: a task with them stays on SLSQP.
+    if problem.intervals >= settings.large_intervals and problem.dynamics is None:
         from . import largescale
 
         say = largescale.stderr_line if say is None else say
         if largescale.available():
-            a = largescale.run(problem, tol=settings.large_tol, max_iter=settings.large_max_iter,
-                               max_rounds=settings.large_rounds, say=say)
+            a = largescale.run(problem, tol=settings.large_tol, max_iter=settings.large_max_iter, say=say)
             if a.max_violation <= STRICT:
                 return Result.at(problem, a.h, method="recommended", nit=a.iterations, nfev=a.iterations,
                                  wall_s=time.perf_counter() - t0, seed=seed,
-                                 message=f"recommended: large-scale path, IPOPT {a.status} ({a.rounds} rounds, "
-                                         f"{a.cuts} vertex cuts, build {a.build_s:.2f} s)")
+                                 message=f"recommended: large-scale path, IPOPT {a.status} "
+                                         f"({a.iterations} iterations, set-up {a.build_s:.2f} s)")
             extra = [a.h]
         else:
             say(f"recommended: {problem.intervals} intervals on dense SLSQP; "
