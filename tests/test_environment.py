@@ -63,6 +63,7 @@ BAD = [
     (MINIMAL.replace("k_t = [0.5]", "k_t = [1.5]"), "k_t must lie in \\[0, 1\\]"),
     (MINIMAL.replace("10.0\njerk", "'fast'\njerk"), "acceleration_deg_s2 must be a number"),
     (MINIMAL + "[alcpso]\nparticles = 0\n", "\\[alcpso\\] particles must be >= 1"),
+    (MINIMAL + "[recommended]\nlarge_rounds = 6\n", "\\[recommended\\] large_rounds is no longer read .*delete it"),
     (MINIMAL.replace("[waypoints]", "[waypoints]\nsource = 'ik'")
      .replace("joints_deg = [[0.0, 12.0], [5.0, -7.0]]", ""),
      "needs the sections \\[robot\\] and \\[path\\]"),

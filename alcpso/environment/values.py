@@ -13,11 +13,16 @@ from typing import Any
 from ..errors import InputError
 from ..schema import MAX_COUNT, MAX_MAGNITUDE
 
+# Keys an earlier release read, and why they are gone: a file written for it gets told what to do.
+RETIRED = {("recommended", "large_rounds"): "the large-scale path now solves once, with no rounds of cuts"}
+
 
 def check_keys(where: str, section: str, table: dict[str, Any], cls: type) -> None:
     """Every key of ``table`` is a field of ``cls``."""
     known = [f.name for f in fields(cls)]
     for key in table:
+        if (section, key) in RETIRED:
+            raise InputError(f"{where}: [{section}] {key} is no longer read ({RETIRED[section, key]}): delete it")
         if key not in known:
             raise InputError(f"{where}: [{section}] unknown key '{key}' (known: {', '.join(known)})")
 
