@@ -422,8 +422,13 @@ def test_a_full_device_names_the_option(capsys):
     with pytest.raises(InputError, match="--csv /dev/full: cannot be written"):
         with files.atomic_path(files.target("/dev/full", "--csv")) as tmp:
             tmp.write_text("x" * 100)
-    one_line(*run(capsys, "solve", "--method", "sqp", "--kt", "1", "--csv", "/dev/full")[::2],
-             "--csv /dev/full: cannot be written (No space left on device)")
+    for option in ("--csv", "--rrd"):
+        one_line(*run(capsys, "solve", "--method", "sqp", "--kt", "1", option, "/dev/full")[::2],
+                 f"{option} /dev/full: cannot be written (No space left on device)")
+    with open("/dev/full", "w") as full:            # --json to a full standard output
+        p = subprocess.run([sys.executable, "-m", "alcpso", "solve", "--method", "sqp", "--kt", "1", "--json"],
+                           stdout=full, stderr=subprocess.PIPE, text=True, timeout=120)
+    one_line(p.returncode, p.stderr, "standard output: cannot be written (No space left on device)")
 
 
 @pytest.mark.slow

@@ -8,6 +8,7 @@ turns it into one line on stderr and exit 2.
 
 from __future__ import annotations
 
+import errno
 import sys
 
 from ..errors import InputError
@@ -47,6 +48,10 @@ def main(argv: list[str] | None = None) -> int:
               "(smaller inputs would fit: fewer plan points, particles, runs or samples)", file=sys.stderr)
         return EXIT_INPUT
     except OSError as e:                 # the file system refused a read or write that the checks allowed
+        # No room and no file name: standard output (a file's write error names its option, InputError).
+        if e.filename is None and e.errno in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG):
+            print(f"alcpso: error: standard output: cannot be written ({e.strerror})", file=sys.stderr)
+            return EXIT_INPUT
         where = f": {e.filename}" if e.filename else ""
         print(f"alcpso: error: {e.strerror or e}{where}", file=sys.stderr)
         return EXIT_INPUT

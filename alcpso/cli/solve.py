@@ -155,7 +155,7 @@ def _run(args) -> int:
     if args.rrd is not None:          # rerun is imported only here
         from ..recording import record_result
 
-        record_result(args.rrd, prob, result, env, rate_hz=rate)
+        record_result(outputs["--rrd"], prob, result, env, rate_hz=rate)     # names --rrd
     deviation = orientation = None
     if refined is not None:
         deviation, orientation = refined.deviation, refined.orientation

@@ -52,6 +52,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..files import Target
 from .arm import bounds, log_arm, points, scene, virtual_knots
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -71,7 +72,7 @@ _PALETTE = ((31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 
             (140, 86, 75), (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207))
 
 
-def record(path: str | os.PathLike, trajectory: Trajectory, *, rate_hz: float,
+def record(path: str | os.PathLike | Target, trajectory: Trajectory, *, rate_hz: float,
            limits: Limits | None = None, arm: PlanarArm | None = None,
            path_xy: np.ndarray | None = None, plan_points_xy: np.ndarray | None = None,
            metadata: Mapping[str, Any] | None = None, name: str | None = None,
@@ -119,7 +120,7 @@ def record(path: str | os.PathLike, trajectory: Trajectory, *, rate_hz: float,
     """
     import rerun as rr
 
-    path = Path(path)
+    out = path if isinstance(path, Target) else Path(path)     # a Target keeps the option its messages name
     joints = trajectory.joints
     t_ns = _sample_times_ns(trajectory, rate_hz)
     t = t_ns / 1e9                        # exactly the times the file stores, read back
@@ -143,8 +144,8 @@ def record(path: str | os.PathLike, trajectory: Trajectory, *, rate_hz: float,
     rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id, send_properties=False)
     if not rr.is_enabled(recording=rec):
         raise InputError("rerun logging is disabled (RERUN=off in the environment); unset it to write "
-                         f"the recording {getattr(path, 'path', path)}")
-    with atomic_path(path) as tmp:
+                         f"the recording {getattr(out, 'path', out)}")
+    with atomic_path(out) as tmp:
         try:
             rec.set_log_time_enabled(False)
             rec.set_log_tick_enabled(False)
@@ -177,7 +178,7 @@ def record(path: str | os.PathLike, trajectory: Trajectory, *, rate_hz: float,
             rec.flush()
         finally:
             rec.disconnect()              # closes the file sink (and writes the footer)
-    return path
+    return out if isinstance(out, Path) else out.path
 
 
 def record_solution(path: str | os.PathLike, problem: TimeJerkProblem, h, env: Environment | None = None,
@@ -200,7 +201,7 @@ def record_solution(path: str | os.PathLike, problem: TimeJerkProblem, h, env: E
                   dynamics=_dynamics(problem, env), **scene(problem, env))
 
 
-def record_result(path: str | os.PathLike, problem: TimeJerkProblem, result: Result,
+def record_result(path: str | os.PathLike | Target, problem: TimeJerkProblem, result: Result,
                   env: Environment | None = None, *, rate_hz: float, name: str | None = None) -> Path:
     """Record a solver's result (``alcpso solve --rrd``); the wall time is left out so that the
     same run gives the same recording."""
