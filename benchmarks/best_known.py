@@ -13,6 +13,7 @@ The dense tasks (``problems.DENSE``, hundreds of intervals; dense SLSQP would ta
 with ``--dense`` by IPOPT on the sparse formulation (``alcpso.solvers.largescale``, every limit exact)
 from several starts: the plan-shaped start at 0.6, 0.8 and 0.95 T_m and the uniform start; the best
 point whose exact max violation (``problem.evaluate``) is <= 1e-7 is kept, the other rows are kept.
+A row is replaced only by a lower f.
 
     .venv/bin/python benchmarks/best_known.py --dense [--only circle_193]
 """
@@ -97,11 +98,18 @@ def main(argv=None) -> int:
         for k_t in K_T:
             t0 = time.perf_counter()
             dense = name in problems.DENSE
-            rows[(name, k_t)] = certify_dense(name, k_t) if dense else certify(name, k_t, args.starts, args.seed)
+            row = certify_dense(name, k_t) if dense else certify(name, k_t, args.starts, args.seed)
+            old = rows.get((name, k_t))
+            if old is None or float(row["objective"]) <= float(old["objective"]):
+                rows[(name, k_t)] = row
+            else:                                  # a best-known is never replaced by a worse one
+                log(f"  kept the earlier f = {old['objective']} (now {row['objective']})")
             log(f"{name} K_T={k_t:g}: f = {rows[(name, k_t)]['objective']} ({time.perf_counter() - t0:.1f} s)")
     out = io.StringIO()
-    out.write(f"# made by: .venv/bin/python benchmarks/best_known.py --starts {args.starts} --seed {args.seed}; "
-              "the dense tasks by: .venv/bin/python benchmarks/best_known.py --dense\n")
+    # One line true of every row, whichever run made it: a row's own `starts` says how hard it was searched.
+    out.write(f"# made by: .venv/bin/python benchmarks/best_known.py --seed {args.seed} [--starts S] [--only TASKS] "
+              "(starts = 2 S SLSQP runs); the dense tasks by: .venv/bin/python benchmarks/best_known.py --dense "
+              "(starts = IPOPT starts)\n")
     w = csv.DictWriter(out, fieldnames=FIELDS, lineterminator="\n")
     w.writeheader()
     for name in names:
