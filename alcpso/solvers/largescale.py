@@ -9,24 +9,32 @@ casadi callbacks: CasADi's own symbolic derivatives of the same kind of NLP took
 1000 intervals, longer than most solves.
 
 Variables: the n durations h; per joint the knot velocities v and accelerations M (zero at both ends),
-the two virtual knot positions, and at every interior knot the square roots of the velocity margins,
-a+ = sqrt(1 - v / V) and a- = sqrt(1 + v / V); the running sums c_i = h_0 + ... + h_i (so that
-sum(h) <= T_m is a bound on c_{n-1} and no row is dense). Rows, per interval and joint:
+the two virtual knot positions, and at every interior knot an angle theta in [0, pi/2] with
+v = -V cos(2 theta), whose sines give the square roots of both velocity margins:
+a+ = sqrt(1 - v / V) = sqrt(2) cos(theta) and a- = sqrt(1 + v / V) = sqrt(2) sin(theta); the running sums
+c_i = h_0 + ... + h_i (so that sum(h) <= T_m is a bound on c_{n-1} and no row is dense). Rows, per
+interval and joint:
 
 - the spline: q_{i+1} - q_i - h v_i - h^2 (2 M_i + M_{i+1}) / 6 = 0 and
   v_{i+1} - v_i - h (M_i + M_{i+1}) / 2 = 0;
 - acceleration: |M| <= A, bounds; jerk: J h -/+ (M_{i+1} - M_i) >= 0;
-- velocity, exactly and everywhere: 1 -/+ v / V = a+-^2 at the knots (a+- >= 0 is |v| <= V) and, inside
-  the interval, the velocity is a quadratic whose Bernstein coefficients over the interval give the
-  margin polynomial V -/+ v(t) the coefficients (a0^2, a0^2 -/+ M_i h / (2 V), a1^2) (in units of V).
-  A quadratic with Bernstein coefficients (p, r, s) is >= 0 on its interval if and only if p, s >= 0 and
-  r + sqrt(p s) >= 0, here a0^2 -/+ M_i h / (2 V) + a0 a1 >= 0. No samples, no rounds of cuts.
+- velocity, exactly and everywhere: v / V + cos(2 theta) = 0 at the knots (theta's bounds are |v| <= V)
+  and, inside the interval, the velocity is a quadratic whose Bernstein coefficients over the interval
+  give the margin polynomial V -/+ v(t) the coefficients (a0^2, a0^2 -/+ M_i h / (2 V), a1^2) (in units
+  of V). A quadratic with Bernstein coefficients (p, r, s) is >= 0 on its interval if and only if
+  p, s >= 0 and r + sqrt(p s) >= 0, here a0^2 -/+ M_i h / (2 V) + a0 a1 >= 0. No samples, no cuts.
+
+One angle instead of the two roots a+, a- (each with its own row 1 -/+ v / V = a^2) takes a variable and
+a row per joint and knot out of the KKT system: 25 to 30 % less time per IPOPT iteration at 400 x 6, the
+same iterations (benchmarks/scaling.py; docs/solvers.md).
 
 Tried and left out: the velocity as v = V (1 - a+^2) instead of a variable (a third fewer KKT rows, but
 the spline rows lose their slope in v where a+ = 0, at every knot on the limit: IPOPT failed to converge
 from 4 of 12 starts on the circle at 400 intervals, K_T = 1); a jerk variable j with j h = dM (2 to 7
-times the iterations on the circle); IPOPT's tol 1e-9 (its barrier then goes down to 1e-10 and failed
-from 2 of those 12 starts; 1e-8: none).
+times the iterations on the circle); the jerk as one two-sided row |dM / (J h)| <= 1 (no faster per
+iteration; 103 instead of 34 iterations on the random task at 400 intervals, K_T = 1); separate root
+copies for each end of each interval (so that no root couples two intervals: no faster per iteration);
+IPOPT's tol 1e-9 (its barrier then goes down to 1e-10 and failed from 2 of those 12 starts).
 
 The limits are shrunk by ``margin`` (relative) in the NLP; the answer is re-judged by
 ``problem.evaluate`` and, if it is still a hair outside, pulled inside by the time scaling h -> c h.
@@ -139,7 +147,7 @@ class Nlp:
     """The NLP of one task: its variables' layout, bounds, and values and exact derivatives in numpy.
 
     Index arrays map (joint, knot) or (joint, interval) to a variable or a row; -1 marks a fixed value
-    (the zero end velocities and accelerations, the plan points, the margins at the resting ends).
+    (the zero end velocities and accelerations, the plan points, the angles (pi/4, v = 0) at the resting ends).
     """
 
     def __init__(self, problem: TimeJerkProblem, margin: float):
@@ -170,19 +178,19 @@ class Nlp:
         self.iv[:, 1:-1] = block(inner, (n - 1, N), (1, 0))
         self.iq = np.full((N, n + 1), -1)
         self.iq[:, [1, n - 1]] = block(2 * N, (2, N), (1, 0))
-        self.ia = np.full((2, N, n + 1), -1)
-        self.ia[:, :, 1:-1] = block(2 * inner, (2, n - 1, N), (0, 2, 1))
+        self.ia = np.full((N, n + 1), -1)
+        self.ia[:, 1:-1] = block(inner, (n - 1, N), (1, 0))
         self.ic = block(n, (n,), (0,))
         self.nx = k
         k = 0
         self.r_pos = block(N * n, (n, N), (1, 0))
         self.r_vel = block(N * n, (n, N), (1, 0))
         self.r_sum = block(n, (n,), (0,))
-        self.r_root = block(2 * inner, (2, n - 1, N), (0, 2, 1))
+        self.r_root = block(inner, (n - 1, N), (1, 0))
         self.r_jerk = block(2 * N * n, (2, n, N), (0, 2, 1))
         self.r_peak = block(2 * N * n, (2, n, N), (0, 2, 1))
         self.ng = k
-        equalities = 2 * N * n + n + 2 * inner
+        equalities = 2 * N * n + n + inner
         self.lbg = np.zeros(self.ng)
         self.ubg = np.concatenate([np.zeros(equalities), np.full(self.ng - equalities, np.inf)])
         self.lbx = np.full(self.nx, -np.inf)
@@ -192,7 +200,7 @@ class Nlp:
         inside = self.iM >= 0
         A = np.broadcast_to(self.A, self.iM.shape)[inside]
         self.lbx[self.iM[inside]], self.ubx[self.iM[inside]] = -A, A
-        self.lbx[self.ia[self.ia >= 0]] = 0.0
+        self.lbx[self.ia[self.ia >= 0]], self.ubx[self.ia[self.ia >= 0]] = 0.0, np.pi / 2
         rows, cols, _ = self._jacobian_terms(self._blank(), structure=True)
         self.jac_keep, self.jac_slot, self.jac_nnz, self.jac_colind, self.jac_row = _csc(
             rows, cols, (self.ng, self.nx))
@@ -206,14 +214,14 @@ class Nlp:
         return x
 
     def unpack(self, x: np.ndarray):
-        """(h, M, v, q, a, c) of x: M, v, q of shape (N, n + 1), a (2, N, n + 1), fixed values filled in."""
+        """(h, M, v, q, a, c) of x: M, v, q and the angles a of shape (N, n + 1), fixed values filled in."""
         N, n = self.N, self.n
         M = np.where(self.iM >= 0, x[self.iM], 0.0)
         v = np.where(self.iv >= 0, x[self.iv], 0.0)
         q = np.empty((N, n + 1))
         q[:, 0], q[:, 2:n - 1], q[:, n] = self.W[:, 0], self.W[:, 1:-1], self.W[:, -1]
         q[:, [1, n - 1]] = x[self.iq[:, [1, n - 1]]]
-        a = np.where(self.ia >= 0, x[self.ia], 1.0)
+        a = np.where(self.ia >= 0, x[self.ia], np.pi / 4)
         return x[self.ih], M, v, q, a, x[self.ic]
 
     def objective(self, x: np.ndarray) -> float:
@@ -241,10 +249,11 @@ class Nlp:
         out[self.r_pos] = q[:, 1:] - q[:, :-1] - h * v0 - h * h * (2 * M0 + M1) / 6
         out[self.r_vel] = v[:, 1:] - v0 - h * (M0 + M1) / 2
         out[self.r_sum] = c - np.concatenate([[0.0], c[:-1]]) - h
+        out[self.r_root] = v[:, 1:-1] / self.V + np.cos(2 * a[:, 1:-1])
         for k, s in enumerate(SIDES):
-            out[self.r_root[k]] = 1 - s * v[:, 1:-1] / self.V - a[k, :, 1:-1] ** 2
             out[self.r_jerk[k]] = self.J * h - s * (M1 - M0)
-            a0, a1 = a[k, :, :-1], a[k, :, 1:]
+            r = _roots(a, k)[0]
+            a0, a1 = r[:, :-1], r[:, 1:]
             out[self.r_peak[k]] = a0 * a0 - s * M0 * h / (2 * self.V) + a0 * a1
         return out
 
@@ -260,19 +269,21 @@ class Nlp:
                  (self.r_vel, iv1, 1.0), (self.r_vel, iv0, -1.0), (self.r_vel, ih, -(M0 + M1) / 2),
                  (self.r_vel, iM0, -h / 2), (self.r_vel, iM1, -h / 2),
                  (self.r_sum, self.ic, 1.0), (self.r_sum[1:], self.ic[:-1], -1.0), (self.r_sum, self.ih, -1.0)]
+        ia = self.ia
+        terms += [(self.r_root, self.iv[:, 1:-1], 1.0 / self.V),
+                  (self.r_root, ia[:, 1:-1], -2 * np.sin(2 * a[:, 1:-1]))]
         for k, s in enumerate(SIDES):
-            ia = self.ia[k]
-            a0, a1 = a[k, :, :-1], a[k, :, 1:]
-            terms += [(self.r_root[k], self.iv[:, 1:-1], -s / self.V),
-                      (self.r_root[k], ia[:, 1:-1], -2 * a[k, :, 1:-1]),
-                      (self.r_jerk[k], ih, self.J), (self.r_jerk[k], iM1, -s), (self.r_jerk[k], iM0, s),
-                      (self.r_peak[k], ia[:, :-1], 2 * a0 + a1), (self.r_peak[k], ia[:, 1:], a0),
+            r, dr, _ = _roots(a, k)
+            a0, a1 = r[:, :-1], r[:, 1:]
+            terms += [(self.r_jerk[k], ih, self.J), (self.r_jerk[k], iM1, -s), (self.r_jerk[k], iM0, s),
+                      (self.r_peak[k], ia[:, :-1], (2 * a0 + a1) * dr[:, :-1]),
+                      (self.r_peak[k], ia[:, 1:], a0 * dr[:, 1:]),
                       (self.r_peak[k], iM0, -s * h / (2 * self.V)), (self.r_peak[k], ih, -s * M0 / (2 * self.V))]
         return _flatten(terms, structure)
 
     def _hessian_terms(self, x: np.ndarray, sigma: float, lam: np.ndarray, structure: bool = False):
         """The Hessian of sigma f + lam' g as (rows, cols, values), either triangle, in one fixed order."""
-        h, M, *_ = self.unpack(x)
+        h, M, _, _, a, _ = self.unpack(x)
         M0, M1 = M[:, :-1], M[:, 1:]
         d = M1 - M0
         iM0, iM1, iv0 = self.iM[:, :-1], self.iM[:, 1:], self.iv[:, :-1]
@@ -283,11 +294,16 @@ class Nlp:
                  (iM1, ih, -w * d / h ** 2), (iM0, ih, w * d / h ** 2), (ih, ih, w * d * d / h ** 3),
                  (ih, ih, -lp * (2 * M0 + M1) / 3), (ih, iv0, -lp), (ih, iM0, -lp * 2 * h / 3),
                  (ih, iM1, -lp * h / 3), (ih, iM0, -lv / 2), (ih, iM1, -lv / 2)]
+        ia = self.ia
+        terms += [(ia[:, 1:-1], ia[:, 1:-1], -4 * np.cos(2 * a[:, 1:-1]) * lam[self.r_root])]
         for k, s in enumerate(SIDES):
-            ia = self.ia[k]
-            lr, lk = lam[self.r_root[k]], lam[self.r_peak[k]]
-            terms += [(ia[:, 1:-1], ia[:, 1:-1], -2 * lr), (ia[:, :-1], ia[:, :-1], 2 * lk),
-                      (ia[:, :-1], ia[:, 1:], lk), (iM0, ih, -s * lk / (2 * self.V))]
+            lk = lam[self.r_peak[k]]
+            r, dr, ddr = _roots(a, k)
+            a0, a1, d0, d1 = r[:, :-1], r[:, 1:], dr[:, :-1], dr[:, 1:]
+            # g = a0^2 + a0 a1 (+ linear terms) as a function of the angles at both ends
+            terms += [(ia[:, :-1], ia[:, :-1], lk * (2 * d0 * d0 + (2 * a0 + a1) * ddr[:, :-1])),
+                      (ia[:, :-1], ia[:, 1:], lk * d0 * d1), (ia[:, 1:], ia[:, 1:], lk * a0 * ddr[:, 1:]),
+                      (iM0, ih, -s * lk / (2 * self.V))]
         return _flatten(terms, structure)
 
     def jacobian(self, x: np.ndarray) -> np.ndarray:
@@ -299,8 +315,8 @@ class Nlp:
         return np.bincount(self.hess_slot, self._hessian_terms(x, sigma, lam)[2][self.hess_keep], self.hess_nnz)
 
     def x0(self, h0: np.ndarray) -> np.ndarray:
-        """The NLP's start at durations h0: the spline of h0 fills the knots; each margin root starts at
-        sqrt(max(margin, FLOOR)) (a root at its bound 0 has no slope: IPOPT then crawled, 205 iterations
+        """The NLP's start at durations h0: the spline of h0 fills the knots; each angle starts where both
+        margins are >= FLOOR (a root at its bound 0 has no slope: IPOPT then crawled, 205 iterations
         instead of 33 on the random 6-joint task at 200 intervals from 0.6 T_m)."""
         k = spline.solve(h0[None], self.W)
         M, q = k.M[0], k.q[0]
@@ -312,14 +328,20 @@ class Nlp:
         inside = self.iM >= 0
         x[self.iM[inside]], x[self.iv[inside]] = M[inside], v[inside]
         x[self.iq[:, [1, self.n - 1]]] = q[:, [1, self.n - 1]]
-        for k, s in enumerate(SIDES):
-            x[self.ia[k][inside]] = np.sqrt(np.clip(1 - s * v / self.V, FLOOR, None))[inside]
+        x[self.ia[inside]] = 0.5 * np.arccos(-np.clip(v / self.V, FLOOR - 1, 1 - FLOOR))[inside]
         return x
 
     def violation(self, x: np.ndarray, g: np.ndarray) -> float:
         """The NLP's max violation of rows and bounds at (x, g)."""
         return max(float(np.max(np.maximum(self.lbg - g, g - self.ubg), initial=0.0)),
                    float(np.max(np.maximum(self.lbx - x, x - self.ubx), initial=0.0)))
+
+
+def _roots(theta: np.ndarray, k: int):
+    """The margin root of side k, sqrt(1 -/+ v / V), at the angles theta (v = -V cos 2 theta): its value and
+    first and second derivatives in theta (sqrt 2 cos theta for the upper limit, sqrt 2 sin theta for the lower)."""
+    c, s = np.sqrt(2) * np.cos(theta), np.sqrt(2) * np.sin(theta)
+    return (c, -s, -c) if k == 0 else (s, c, -s)
 
 
 def _flatten(terms, structure: bool):
@@ -451,12 +473,18 @@ class Solver:
         # An iterate whose objective has stopped changing (1e-11 relative) for 3 iterations, with the rows
         # and complementarity met to 1e-10 and 1e-9, is taken: at K_T = 1 the multipliers of degenerate
         # active limits converge slowly (random 6x1000: 13 iterations, 3 s, for no change in f).
+        # Per iteration (random task, 400 intervals, K_T = 1, 34 iterations): MUMPS's workspace at 50 % over
+        # its estimate instead of 1000 % (IPOPT grows it if a factorisation needs more) took 15 to 20 %
+        # off, each factorisation no longer touching ten times its memory; no iterative refinement step
+        # unless the residual asks for one, another 15 %; each barrier problem solved to 30 mu instead of
+        # 10 mu, 2 or 3 iterations fewer, f the same to 1e-7.
         opts = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes", "ipopt.tol": tol,
                 "ipopt.max_iter": max_iter, "ipopt.mu_init": 0.1,
                 "ipopt.constr_viol_tol": 1e-10, "ipopt.bound_relax_factor": 0.0,
                 "ipopt.acceptable_tol": 1e-6, "ipopt.acceptable_iter": 3, "ipopt.acceptable_obj_change_tol": 1e-11,
                 "ipopt.acceptable_constr_viol_tol": 1e-10, "ipopt.acceptable_compl_inf_tol": 1e-9,
-                "ipopt.mumps_pivot_order": 6, "ipopt.nlp_scaling_max_gradient": 1e4,
+                "ipopt.mumps_pivot_order": 6, "ipopt.mumps_mem_percent": 50, "ipopt.nlp_scaling_max_gradient": 1e4,
+                "ipopt.min_refinement_steps": 0, "ipopt.barrier_tol_factor": 30.0,
                 "grad_f": self.functions[1], "jac_g": self.functions[2], "hess_lag": self.functions[3],
                 # casadi's own derivatives of the callbacks do not exist: no multipliers recomputed after.
                 "no_nlp_grad": True, "calc_lam_x": False, "calc_f": False, "calc_g": False}
@@ -492,7 +520,7 @@ def pull_inside(problem: TimeJerkProblem, h: np.ndarray) -> tuple[np.ndarray, fl
 SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 
-def run(problem: TimeJerkProblem, margin: float = 1e-9, tol: float = 1e-8, max_iter: int = 500,
+def run(problem: TimeJerkProblem, margin: float = 1e-9, tol: float = 1e-7, max_iter: int = 500,
         say=None, h0: np.ndarray | None = None) -> Answer:
     """Solve ``problem`` on the large-scale path; the answer is judged by ``problem.evaluate``.
 
