@@ -62,7 +62,9 @@ def recommended_rows(names, seeds):
                    worst_violation=max(r.max_violation for r, _ in runs), best_known=ref,
                    best=min(r.objective for r, _ in runs), median_gap=statistics.median(gaps),
                    worst_gap=max(gaps), median_wall=statistics.median(walls), max_wall=max(walls),
-                   median_cpu=statistics.median(cpus), polish=1 + polish_count(env.recommended, p.intervals))
+                   median_cpu=statistics.median(cpus),
+                   path=("IPOPT" if all("large-scale path" in r.message for r, _ in runs)
+                         else f"SLSQP x{1 + polish_count(env.recommended, p.intervals)}"))
         limit = WALL_TARGET.get(name)
         row["ok"] = (feas == len(runs) and row["median_gap"] <= 0.01 and row["worst_gap"] <= 0.1
                      and (limit is None or row["median_wall"] <= limit))
@@ -134,14 +136,15 @@ def render(rec, ms, al, args, started, elapsed) -> str:
     if rec:
         out += ["## Recommended solver (`alcpso solve` without `--method`)", "",
                 "Gap = (f - best-known) / best-known, best-known from `data/problems/best_known.csv`; a negative "
-                "gap is a point better than the best-known. SLSQP runs = the uniform start plus the pool's points. "
+                "gap is a point better than the best-known. path: IPOPT (the large-scale path) or SLSQP x k, k runs "
+                "(the uniform start plus the pool's points). "
                 "Targets: all feasible, median gap <= 0.01 %, worst <= 0.1 %, median wall <= 0.5 s (paper) and "
                 "<= 2 s (circle_49).", "",
-                "| task | joints | n | K_T | SLSQP runs | feasible | worst violation | best-known f | median gap % | "
+                "| task | joints | n | K_T | path | feasible | worst violation | best-known f | median gap % | "
                 "worst gap % | median wall s | max wall s | median CPU s | targets |",
                 "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for r in rec:
-            out.append(f"| {r['task']} | {r['joints']} | {r['n']} | {r['k_t']:g} | {r['polish']} "
+            out.append(f"| {r['task']} | {r['joints']} | {r['n']} | {r['k_t']:g} | {r['path']} "
                        f"| {r['feasible']}/{r['runs']} | {r['worst_violation']:.1e} | {r['best_known']:.6f} "
                        f"| {r['median_gap']:+.5f} | {r['worst_gap']:+.5f} | {r['median_wall']:.3f} "
                        f"| {r['max_wall']:.3f} | {r['median_cpu']:.3f} | {'met' if r['ok'] else 'NOT met'} |")
