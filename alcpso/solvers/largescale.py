@@ -10,7 +10,7 @@ casadi callbacks: CasADi's own symbolic derivatives of the same kind of NLP took
 
 Variables: the n durations h; per joint the knot velocities v and accelerations M (zero at both ends),
 the two virtual knot positions, and at every interior knot an angle theta in [0, pi/2] with
-v = -V cos(2 theta), whose sines give the square roots of both velocity margins:
+v = -V cos(2 theta), whose cosine and sine give the square roots of both velocity margins:
 a+ = sqrt(1 - v / V) = sqrt(2) cos(theta) and a- = sqrt(1 + v / V) = sqrt(2) sin(theta); the running sums
 c_i = h_0 + ... + h_i (so that sum(h) <= T_m is a bound on c_{n-1} and no row is dense). Rows, per
 interval and joint:
