@@ -146,3 +146,21 @@ def test_a_failed_first_start_tries_the_next_and_keeps_the_best():
     assert a.starts == 2 and a.status == "Maximum_Iterations_Exceeded" and a.iterations == 6
     b = largescale.run(p)
     assert b.starts == 1 and b.status in largescale.SUCCESS
+
+
+def test_a_dense_answer_sampled_densely_stays_within_every_limit():
+    """circle_385 at K_T = 1 (velocity peaks inside intervals on their limit): 64 samples per interval of
+    the answer's spline, against the limits themselves, not against the exact check that judged it."""
+    p = TimeJerkProblem.from_environment(problems.task("circle_385"), k_t=1.0)
+    a = largescale.run(p)
+    traj = p.trajectory(a.h)
+    s = np.linspace(0.0, 1.0, 64, endpoint=False)
+    t = (traj.knot_times[:-1, None] + a.h[:, None] * s).ravel()
+    lim = p.limits
+    peaks = {order: np.abs(traj(t, order)).max(axis=0) / np.asarray(limit, float)
+             for order, limit in ((1, lim.velocity_deg_s), (2, lim.acceleration_deg_s2), (3, lim.jerk_deg_s3))}
+    assert all(peak.max() <= 1.0 + 1e-9 for peak in peaks.values()), peaks
+    assert peaks[1].max() > 0.999                                     # the velocity limit binds
+    assert a.h.sum() <= lim.total_time_s
+    assert np.allclose(traj(traj.knot_times[[0, *range(2, p.intervals - 1), p.intervals]], 0).T,
+                       p.waypoints, atol=1e-9)
