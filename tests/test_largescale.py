@@ -6,6 +6,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from scipy import sparse
 
 from alcpso import problems
 from alcpso.errors import InputError
@@ -116,25 +117,17 @@ def test_the_derivatives_match_finite_differences():
     grad = np.array([(nlp.objective(x + e) - nlp.objective(x - e)) / (2 * eps) for e in E])
     assert np.allclose(nlp.gradient(x), grad, rtol=1e-5, atol=1e-6)
     jac = np.array([(nlp.constraints(x + e) - nlp.constraints(x - e)) / (2 * eps) for e in E]).T
-    J = np.zeros((nlp.ng, nlp.nx))
-    for col in range(nlp.nx):
-        lo, hi = nlp.jac_colind[col], nlp.jac_colind[col + 1]
-        J[nlp.jac_row[lo:hi], col] = nlp.jacobian(x)[lo:hi]
-    assert np.allclose(J, jac, rtol=1e-5, atol=1e-6)
+
+    def jacobian(y):                                  # the CSC nonzeros as the dense matrix
+        return sparse.csc_matrix((nlp.jacobian(y), nlp.jac_row, nlp.jac_colind), shape=(nlp.ng, nlp.nx)).toarray()
+
+    assert np.allclose(jacobian(x), jac, rtol=1e-5, atol=1e-6)
 
     def lagrangian_gradient(y):
-        Jy = np.zeros((nlp.ng, nlp.nx))
-        v = nlp.jacobian(y)
-        for col in range(nlp.nx):
-            lo, hi = nlp.jac_colind[col], nlp.jac_colind[col + 1]
-            Jy[nlp.jac_row[lo:hi], col] = v[lo:hi]
-        return 2.0 * nlp.gradient(y) + Jy.T @ lam
+        return 2.0 * nlp.gradient(y) + jacobian(y).T @ lam
 
     hess = np.array([(lagrangian_gradient(x + e) - lagrangian_gradient(x - e)) / (2 * eps) for e in E])
-    H = np.zeros((nlp.nx, nlp.nx))
-    for col in range(nlp.nx):
-        lo, hi = nlp.hess_colind[col], nlp.hess_colind[col + 1]
-        H[nlp.hess_row[lo:hi], col] = nlp.hessian(x, 2.0, lam)[lo:hi]
+    H = sparse.csc_matrix((nlp.hessian(x, 2.0, lam), nlp.hess_row, nlp.hess_colind), shape=(nlp.nx, nlp.nx)).toarray()
     assert np.all(nlp.hess_row <= np.repeat(np.arange(nlp.nx), np.diff(nlp.hess_colind)))   # upper triangle
     H = H + np.triu(H, 1).T
     assert np.allclose(H, hess, rtol=1e-4, atol=1e-5)

@@ -321,8 +321,7 @@ class Nlp:
         k = spline.solve(h0[None], self.W)
         M, q = k.M[0], k.q[0]
         v = np.zeros_like(M)
-        v[:, :-1] = (q[:, 1:] - q[:, :-1]) / h0 - h0 * (2 * M[:, :-1] + M[:, 1:]) / 6
-        v[:, 0] = 0.0
+        v[:, 1:-1] = k.velocity_bounds()[0][0][:, 1:]          # the left-end velocity of every interval
         x = np.zeros(self.nx)
         x[self.ih], x[self.ic] = h0, np.cumsum(h0)
         inside = self.iM >= 0
