@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import spline
+from . import limits, spline
 from .environment import check_alpha, check_k_t
 from .errors import InputError
 from .schema import MAX_MAGNITUDE, MIN_H, Environment, Limits
@@ -59,7 +59,7 @@ class TimeJerkProblem:
     k_t: float
     dynamics: object | None = None   # alcpso.dynamics.ArmDynamics: torque limits and energy need it
     k_e: float = 0.0                 # weight of the energy integral in the objective
-    _bounds: np.ndarray = field(init=False, repr=False, compare=False)
+    families: tuple = field(init=False, repr=False, compare=False)   # alcpso.limits: g's columns, in order
 
     def __post_init__(self):
         w = np.array(self.waypoints, dtype=float)
@@ -76,10 +76,6 @@ class TimeJerkProblem:
         if len(self.limits.velocity_deg_s) != w.shape[0]:
             raise InputError(f"limits are given for {len(self.limits.velocity_deg_s)} joints, "
                              f"waypoints have {w.shape[0]}")
-        b = np.concatenate([self.limits.velocity_deg_s, self.limits.acceleration_deg_s2,
-                            self.limits.jerk_deg_s3])
-        b.setflags(write=False)
-        object.__setattr__(self, "_bounds", b)
         if not (np.isfinite(self.k_e) and 0.0 <= self.k_e <= MAX_MAGNITUDE):
             raise InputError(f"k_e must be a number in [0, {MAX_MAGNITUDE:g}], got {self.k_e!r}")
         torque = self.limits.torque_nm
@@ -87,6 +83,7 @@ class TimeJerkProblem:
             raise InputError("torque_nm and k_e need the robot's dynamics (a URDF arm with inertias)")
         if torque is not None and len(torque) != w.shape[0]:
             raise InputError(f"torque_nm has {len(torque)} values, waypoints have {w.shape[0]} joints")
+        object.__setattr__(self, "families", tuple(limits.families(self)))
 
     @property
     def torque_limited(self) -> bool:
@@ -123,14 +120,21 @@ class TimeJerkProblem:
 
     @property
     def constraint_names(self) -> list[str]:
-        kinds = ("velocity", "acceleration", "jerk")
-        torque = [f"torque[q{j + 1}]" for j in range(self.joints)] if self.torque_limited else []
-        return [f"{kind}[q{j + 1}]" for kind in kinds for j in range(self.joints)] + ["total_time"] + torque
+        """The name of every column of g, family by family."""
+        return [name for cols in self._columns for name in cols.names]
 
     @property
     def constraint_units(self) -> list[str]:
-        torque = ["N m"] * self.joints if self.torque_limited else []
-        return ["deg/s"] * self.joints + ["deg/s^2"] * self.joints + ["deg/s^3"] * self.joints + ["s"] + torque
+        return [cols.unit for cols in self._columns for _ in cols.names]
+
+    @property
+    def constraint_limits(self) -> np.ndarray:
+        """The limit of every column of g, in its unit (the scale of each constraint)."""
+        return np.array([v for cols in self._columns for v in cols.limits], dtype=float)
+
+    @property
+    def _columns(self) -> list[limits.Columns]:
+        return [family.columns(self) for family in self.families]
 
     def uniform_start(self) -> np.ndarray:
         """h_i = T_m / n, the paper's initial trajectory (Table 2, "Initial")."""
@@ -197,38 +201,27 @@ class TimeJerkProblem:
         return -(-P // blocks)
 
     def _evaluate(self, H: np.ndarray) -> Evaluation:
-        k = spline.solve(H, self.waypoints)
-        total = H.sum(axis=1)
-        v_max, a_max, j_max, jerk_int = k.extrema()
-        objective = self.k_t * self.joints * total + self.alpha * (1.0 - self.k_t) * jerk_int
-        N = self.joints
-        g = np.empty((H.shape[0], 3 * N + 1 + (N if self.torque_limited else 0)))
-        g[:, :N] = v_max
-        g[:, N:2 * N] = a_max
-        g[:, 2 * N:3 * N] = j_max
-        g[:, :3 * N] -= self._bounds
-        g[:, 3 * N] = total - self.limits.total_time_s
-        energy = None
-        if self.dynamics is not None:
-            from . import torques
-
-            tau, energy, _, _ = torques.sample(self.dynamics, k, H, self.waypoints[:, -1])
-            objective = objective + self.k_e * energy
-            if self.torque_limited:
-                g[:, 3 * N + 1:] = np.abs(tau).max(axis=(1, 2)) - np.asarray(self.limits.torque_nm)
-        return Evaluation(objective, g, total, jerk_int, energy)
+        b = limits.Batch(self, H, spline.solve(H, self.waypoints))
+        objective = self.k_t * self.joints * b.total + self.alpha * (1.0 - self.k_t) * b.extrema[3]
+        g, parts = [], {}
+        for family in self.families:
+            term = family.objective(b)
+            if term is not None:
+                objective = objective + term
+            cols = family.check(b)
+            if cols is not None:
+                g.append(cols)
+            if family.part is not None:
+                parts[family.part] = family.part_value(b)
+        return Evaluation(objective, np.concatenate(g, axis=1), b.total, b.extrema[3], **parts)
 
     def smooth(self, H, jacobian: bool = False) -> Smooth:
         """The objective and every constraint as smooth pieces, for SQP; exact Jacobians on request.
 
-        Each maximum of ``evaluate`` is unrolled into its pieces, per joint: the velocity at every
-        interior knot and at every interval's clamped vertex s* = clip(h M0 / (M0 - M1), 0, h), the
-        acceleration at every interior knot, the jerk on every interval, and the total time; each
-        divided by its limit x = value / limit and read "1 - x^2 >= 0" (both signs in one smooth
-        constraint: half as many as "1 -/+ x >= 0", and SLSQP's work per iteration grows with them).
-        The vertex velocity is C^1 in h (at an interior vertex dv/ds = 0; clamped to the interval's
-        end it is that end's velocity). The Jacobians are exact, through ``spline.tangent`` (one more
-        batched tridiagonal solve with n right-hand sides), not finite differences.
+        Each family gives its rows (``alcpso.limits``): each maximum of ``evaluate`` unrolled into its
+        pieces, divided by its limit and read "1 - x^2 >= 0". The Jacobians are exact, through
+        ``spline.tangent`` (one more batched tridiagonal solve with n right-hand sides), not finite
+        differences.
 
         Parameters
         ----------
@@ -250,72 +243,27 @@ class TimeJerkProblem:
         >>> s.c.shape, s.dc.shape
         ((1, 91), (1, 91, 8))
         """
-        H = self.check_h(H)
-        P, n = H.shape
-        lim = self.limits
-        V = np.asarray(lim.velocity_deg_s)[None, :, None]
-        A = np.asarray(lim.acceleration_deg_s2)[None, :, None]
-        J = np.asarray(lim.jerk_deg_s3)[None, :, None]
-        if jacobian:
-            k, dqk, dMk = spline.tangent(H, self.waypoints)
-        else:
-            k = spline.solve_single(H, self.waypoints) if P == 1 else spline.solve(H, self.waypoints)
-        h = H[:, None, :]                                  # (P, 1, n)
-        q, M = k.q, k.M                                    # (P, N, n + 1)
-        M0, M1 = M[..., :-1], M[..., 1:]
-        dM = M1 - M0
-        v0 = (q[..., 1:] - q[..., :-1]) / h - h * (2.0 * M0 + M1) / 6.0
-        with np.errstate(divide="ignore", invalid="ignore"):
-            s_raw = np.where(dM != 0.0, -h * M0 / dM, 0.0)
-        s = np.clip(s_raw, 0.0, h)
-        v_star = v0 + M0 * s + dM * s * s / (2.0 * h)
-        pieces = [v0[..., 1:] / V, v_star / V, M[..., 1:-1] / A, dM / h / J]
-        x = np.concatenate([x.reshape(P, -1) for x in pieces], axis=1)
-        c = [1.0 - x * x]
-        total = H.sum(axis=1)
-        c.append((1.0 - total / lim.total_time_s)[:, None])
+        b = limits.Batch.of(self, self.check_h(H), jacobian)
+        h, dM = b.h, b.pieces[4]
         kj = self.alpha * (1.0 - self.k_t)
-        f = self.k_t * self.joints * total + kj * (dM * dM / h).sum(axis=(1, 2))
-        if self.dynamics is not None:
-            from . import torques
-
-            tangents = (dqk.transpose(3, 2, 1, 0), dMk.transpose(3, 2, 1, 0)) if jacobian else None
-            tau, energy, dtau, denergy = torques.sample(self.dynamics, k, H, self.waypoints[:, -1], tangents)
-            f = f + self.k_e * energy
-            if self.torque_limited:
-                T = torques.MARGIN * np.asarray(lim.torque_nm)
-                xt = (tau / T).reshape(P, -1)
-                c.append(1.0 - xt * xt)
+        f = self.k_t * self.joints * b.total + kj * (dM * dM / h).sum(axis=(1, 2))
+        df = None
+        if jacobian:
+            hh, ddM = h[..., None], b.dpieces[2]
+            djerk_int = (2.0 * dM[..., None] * ddM / hh - ((dM * dM) / (h * h))[..., None] * b.unit).sum(axis=(1, 2))
+            df = self.k_t * self.joints + kj * djerk_int
+        c, dc = [], []
+        for family in self.families:
+            term = family.smooth_objective(b)
+            if term is not None:
+                f = f + term[0]
+                df = df + term[1] if jacobian else None
+            rows = family.smooth(b)
+            if rows is not None:
+                c.append(rows[0])
+                dc.append(rows[1])
         c = np.concatenate(c, axis=1)
-        if not jacobian:
-            return Smooth(f, c)
-
-        # Derivatives along the n unit directions (last axis): (P, N, knots or intervals, n).
-        dq = dqk.transpose(3, 2, 1, 0)
-        dMd = dMk.transpose(3, 2, 1, 0)
-        e = np.eye(n)[None, None, :, :]                    # d h_i / d h_k, (1, 1, n, n)
-        hh = h[..., None]
-        dM0, dM1 = dMd[..., :-1, :], dMd[..., 1:, :]
-        ddM = dM1 - dM0
-        dv0 = ((dq[..., 1:, :] - dq[..., :-1, :]) / hh - ((q[..., 1:] - q[..., :-1]) / (h * h))[..., None] * e
-               - ((2.0 * M0 + M1) / 6.0)[..., None] * e - hh * (2.0 * dM0 + dM1) / 6.0)
-        ss = s[..., None]
-        dv_star = dv0 + dM0 * ss + ddM * (ss * ss / (2.0 * hh)) - (dM * s * s / (2.0 * h * h))[..., None] * e
-        # At s* = h (the vertex beyond the interval) the point itself moves with h_i: + a(h) dh_i.
-        at_end = (s_raw >= h) & (dM != 0.0)
-        dv_star += np.where(at_end, M1, 0.0)[..., None] * e
-        djerk = ddM / hh - (dM / (h * h))[..., None] * e
-        dpieces = [dv0[..., 1:, :] / V[..., None], dv_star / V[..., None], dMd[..., 1:-1, :] / A[..., None],
-                   djerk / J[..., None]]
-        dc = [-2.0 * x[..., None] * np.concatenate([d.reshape(P, -1, n) for d in dpieces], axis=1)]
-        dc.append(np.full((P, 1, n), -1.0 / lim.total_time_s))
-        djerk_int = (2.0 * dM[..., None] * ddM / hh - ((dM * dM) / (h * h))[..., None] * e).sum(axis=(1, 2))
-        df = self.k_t * self.joints + kj * djerk_int
-        if self.dynamics is not None:
-            df = df + self.k_e * denergy
-            if self.torque_limited:
-                dc.append(-2.0 * xt[..., None] * (dtau / T[:, None]).reshape(P, -1, n))
-        return Smooth(f, c, df, np.concatenate(dc, axis=1))
+        return Smooth(f, c) if not jacobian else Smooth(f, c, df, np.concatenate(dc, axis=1))
 
     def trajectory(self, h):
         """The solved spline for one interval vector, callable at any times."""

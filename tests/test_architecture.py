@@ -16,7 +16,7 @@ LAYERS = (
     ("base", ("errors", "resources", "files")),
     ("schema", ("schema",)),
     ("models", ("spline", "trajectory", "robot", "urdf", "dynamics", "paths", "samples")),
-    ("task", ("environment", "ik", "accuracy", "problem", "torques", "paper", "problems")),
+    ("task", ("environment", "ik", "accuracy", "limits", "problem", "torques", "paper", "problems")),
     ("solvers", ("solvers",)),
     ("services", ("pareto", "study", "controllers", "peers", "recording", "rerun_private", "report",
                   "simulation", "tolerance")),

@@ -47,7 +47,7 @@ def _dense_check(problem, h, rate=1000.0):
     t = np.union1d(np.arange(0.0, traj.duration, 1.0 / rate), traj.knot_times)
     e = problem.evaluate(h)
     N = problem.joints
-    reported = e.g[0, :3 * N] + problem._bounds
+    reported = e.g[0, :3 * N] + problem.constraint_limits[:3 * N]
     v, a, j = (np.abs(traj(t, order)).max(axis=0) for order in (1, 2, 3))
     # acceleration is piecewise linear and jerk piecewise constant: knots hold their maxima exactly
     assert np.allclose(a, reported[N:2 * N], rtol=1e-9, atol=0)

@@ -57,9 +57,7 @@ def nsga2(env: Environment, evaluations: int, seed: int, pop_size: int = 100) ->
     t0 = time.perf_counter()
     p = TimeJerkProblem.from_environment(env, k_t=0.0)
     lo, hi = box(p, env.sqp.lo_fraction)
-    lim = p.limits
-    scale = np.concatenate([lim.velocity_deg_s, lim.acceleration_deg_s2, lim.jerk_deg_s3, [lim.total_time_s],
-                            lim.torque_nm if p.torque_limited else []])      # g's rows, in problem's order
+    scale = p.constraint_limits                                            # g's columns, in order
     n = p.intervals
 
     class TimeJerk(Problem):

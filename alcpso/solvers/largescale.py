@@ -1,32 +1,11 @@
-"""The large-scale path of the recommended solver: a sparse polynomial NLP with exact derivatives, solved by
-IPOPT in one run.
+"""The large-scale path of the recommended solver: the sparse NLP of ``solvers.nlp`` (the spline as
+variables, every limit from its family in ``alcpso.limits``) solved by IPOPT in one run.
 
-Why: dense SLSQP on h alone does O(n^3) work per iteration on a dense Jacobian of about 4 N n rows. With
-the knot velocities and accelerations as variables every condition touches one interval, so a sparse
-interior-point method does O(n) work per iteration. IPOPT comes with casadi's wheel (MUMPS included;
-cyipopt has no wheel). The derivatives are written out here in numpy and handed to IPOPT through
-casadi callbacks: CasADi's own symbolic derivatives of the same kind of NLP took 1 to 3 s to build at
-1000 intervals, longer than most solves.
-
-Variables: the n durations h; per joint the knot velocities v and accelerations M (zero at both ends),
-the two virtual knot positions, and at every interior knot an angle theta in [0, pi/2] with
-v = -V cos(2 theta), whose cosine and sine give the square roots of both velocity margins:
-a+ = sqrt(1 - v / V) = sqrt(2) cos(theta) and a- = sqrt(1 + v / V) = sqrt(2) sin(theta); the running sums
-c_i = h_0 + ... + h_i (so that sum(h) <= T_m is a bound on c_{n-1} and no row is dense). Rows, per
-interval and joint:
-
-- the spline: q_{i+1} - q_i - h v_i - h^2 (2 M_i + M_{i+1}) / 6 = 0 and
-  v_{i+1} - v_i - h (M_i + M_{i+1}) / 2 = 0;
-- acceleration: |M| <= A, bounds; jerk: J h -/+ (M_{i+1} - M_i) >= 0;
-- velocity, exactly and everywhere: v / V + cos(2 theta) = 0 at the knots (theta's bounds are |v| <= V)
-  and, inside the interval, the velocity is a quadratic whose Bernstein coefficients over the interval
-  give the margin polynomial V -/+ v(t) the coefficients (a0^2, a0^2 -/+ M_i h / (2 V), a1^2) (in units
-  of V). A quadratic with Bernstein coefficients (p, r, s) is >= 0 on its interval if and only if
-  p, s >= 0 and r + sqrt(p s) >= 0, here a0^2 -/+ M_i h / (2 V) + a0 a1 >= 0. No samples, no cuts.
-
-One angle instead of the two roots a+, a- (each with its own row 1 -/+ v / V = a^2) takes a variable and
-a row per joint and knot out of the KKT system: 25 to 30 % less time per IPOPT iteration at 400 x 6, the
-same iterations (benchmarks/scaling.py; docs/solvers.md).
+Why: dense SLSQP on h alone does O(n^3) work per iteration on a dense Jacobian of about 4 N n rows; on the
+sparse formulation every row touches one interval, so a sparse interior-point method does O(n) work per
+iteration. IPOPT comes with casadi's wheel (MUMPS included; cyipopt has no wheel). The derivatives are
+written out in numpy and handed to IPOPT through casadi callbacks: CasADi's own symbolic derivatives of
+the same kind of NLP took 1 to 3 s to build at 1000 intervals, longer than most solves.
 
 Tried and left out: the velocity as v = V (1 - a+^2) instead of a variable (a third fewer KKT rows, but
 the spline rows lose their slope in v where a+ = 0, at every knot on the limit: IPOPT failed to converge
@@ -49,17 +28,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import spline
 from ..errors import InputError
+from ..limits import Family
 from ..problem import TimeJerkProblem
 from ..schema import MIN_H
+from .nlp import Nlp, Unsupported
+
+__all__ = ["Answer", "Nlp", "Unsupported", "available", "check_memory", "run", "supports"]
 
 STRICT = 1e-7                  # max violation of the exact check that counts as feasible
 BYTES_PER_UNIT = 30_000        # peak bytes per interval and joint (numpy, IPOPT, MUMPS): measured 17 kB
 BASE_BYTES = 200e6             # the interpreter, numpy, casadi
 PROGRESS_S = 3.0               # a progress line on stderr every this many seconds
-FLOOR = 0.1                    # the least velocity margin a start gets (see Nlp.x0)
-SIDES = (1.0, -1.0)            # the upper (v <= V) and the lower (v >= -V) velocity limit
 
 
 def available() -> bool:
@@ -67,6 +47,11 @@ def available() -> bool:
     import importlib.util
 
     return importlib.util.find_spec("casadi") is not None
+
+
+def supports(problem: TimeJerkProblem) -> bool:
+    """Whether every family of the problem has its rows on this path."""
+    return all(type(f).sparse is not Family.sparse for f in problem.families)
 
 
 def memory_estimate(intervals: int, joints: int) -> float:
@@ -129,236 +114,6 @@ def starts(problem: TimeJerkProblem) -> list[np.ndarray]:
     iterations, the others 28 to 308.
     """
     return [problem.uniform_start(), start_h(problem, 0.8)]
-
-
-def _csc(rows: np.ndarray, cols: np.ndarray, shape: tuple[int, int], upper: bool = False):
-    """The CSC pattern of the entries (rows, cols), an index of -1 dropping the entry: (kept mask, the
-    slot of each kept entry, number of slots, colind, row); duplicates share a slot (they add up)."""
-    keep = (rows >= 0) & (cols >= 0)
-    r, c = rows[keep], cols[keep]
-    if upper:
-        r, c = np.minimum(r, c), np.maximum(r, c)
-    uniq, slot = np.unique(c.astype(np.int64) * shape[0] + r, return_inverse=True)
-    colind = np.searchsorted(uniq // shape[0], np.arange(shape[1] + 1))
-    return keep, slot, uniq.size, colind, uniq % shape[0]
-
-
-class Nlp:
-    """The NLP of one task: its variables' layout, bounds, and values and exact derivatives in numpy.
-
-    Index arrays map (joint, knot) or (joint, interval) to a variable or a row; -1 marks a fixed value
-    (the zero end velocities and accelerations, the plan points, the angles (pi/4, v = 0) at the resting ends).
-    """
-
-    def __init__(self, problem: TimeJerkProblem, margin: float):
-        W = problem.waypoints
-        N, K = W.shape
-        n = K + 1
-        self.problem, self.W, self.N, self.n = problem, W, N, n
-        lim = problem.limits
-        shrink = 1.0 - margin
-        self.V = np.asarray(lim.velocity_deg_s, float)[:, None] * shrink
-        self.A = np.asarray(lim.acceleration_deg_s2, float)[:, None] * shrink
-        self.J = np.asarray(lim.jerk_deg_s3, float)[:, None] * shrink
-        self.T = lim.total_time_s
-        self.kt, self.kj = problem.k_t, problem.alpha * (1.0 - problem.k_t)
-
-        def block(count, shape, order):
-            nonlocal k
-            idx = k + np.arange(count).reshape(shape).transpose(order)
-            k += count
-            return idx
-
-        k = 0
-        self.ih = block(n, (n,), (0,))
-        inner = N * (n - 1)
-        self.iM = np.full((N, n + 1), -1)
-        self.iM[:, 1:-1] = block(inner, (n - 1, N), (1, 0))
-        self.iv = np.full((N, n + 1), -1)
-        self.iv[:, 1:-1] = block(inner, (n - 1, N), (1, 0))
-        self.iq = np.full((N, n + 1), -1)
-        self.iq[:, [1, n - 1]] = block(2 * N, (2, N), (1, 0))
-        self.ia = np.full((N, n + 1), -1)
-        self.ia[:, 1:-1] = block(inner, (n - 1, N), (1, 0))
-        self.ic = block(n, (n,), (0,))
-        self.nx = k
-        k = 0
-        self.r_pos = block(N * n, (n, N), (1, 0))
-        self.r_vel = block(N * n, (n, N), (1, 0))
-        self.r_sum = block(n, (n,), (0,))
-        self.r_root = block(inner, (n - 1, N), (1, 0))
-        self.r_jerk = block(2 * N * n, (2, n, N), (0, 2, 1))
-        self.r_peak = block(2 * N * n, (2, n, N), (0, 2, 1))
-        self.ng = k
-        equalities = 2 * N * n + n + inner
-        self.lbg = np.zeros(self.ng)
-        self.ubg = np.concatenate([np.zeros(equalities), np.full(self.ng - equalities, np.inf)])
-        self.lbx = np.full(self.nx, -np.inf)
-        self.ubx = np.full(self.nx, np.inf)
-        self.lbx[self.ih], self.ubx[self.ih] = MIN_H, self.T
-        self.lbx[self.ic], self.ubx[self.ic] = 0.0, self.T
-        inside = self.iM >= 0
-        A = np.broadcast_to(self.A, self.iM.shape)[inside]
-        self.lbx[self.iM[inside]], self.ubx[self.iM[inside]] = -A, A
-        self.lbx[self.ia[self.ia >= 0]], self.ubx[self.ia[self.ia >= 0]] = 0.0, np.pi / 2
-        rows, cols, _ = self._jacobian_terms(self._blank(), structure=True)
-        self.jac_keep, self.jac_slot, self.jac_nnz, self.jac_colind, self.jac_row = _csc(
-            rows, cols, (self.ng, self.nx))
-        rows, cols, _ = self._hessian_terms(self._blank(), 1.0, np.ones(self.ng), structure=True)
-        self.hess_keep, self.hess_slot, self.hess_nnz, self.hess_colind, self.hess_row = _csc(
-            rows, cols, (self.nx, self.nx), upper=True)
-
-    def _blank(self) -> np.ndarray:
-        x = np.zeros(self.nx)
-        x[self.ih] = 1.0
-        return x
-
-    def unpack(self, x: np.ndarray):
-        """(h, M, v, q, a, c) of x: M, v, q and the angles a of shape (N, n + 1), fixed values filled in."""
-        N, n = self.N, self.n
-        M = np.where(self.iM >= 0, x[self.iM], 0.0)
-        v = np.where(self.iv >= 0, x[self.iv], 0.0)
-        q = np.empty((N, n + 1))
-        q[:, 0], q[:, 2:n - 1], q[:, n] = self.W[:, 0], self.W[:, 1:-1], self.W[:, -1]
-        q[:, [1, n - 1]] = x[self.iq[:, [1, n - 1]]]
-        a = np.where(self.ia >= 0, x[self.ia], np.pi / 4)
-        return x[self.ih], M, v, q, a, x[self.ic]
-
-    def objective(self, x: np.ndarray) -> float:
-        h, M, *_ = self.unpack(x)
-        d = np.diff(M, axis=1)
-        return float(self.kt * self.N * h.sum() + self.kj * (d * d / h).sum())
-
-    def gradient(self, x: np.ndarray) -> np.ndarray:
-        h, M, *_ = self.unpack(x)
-        d = np.diff(M, axis=1)
-        out = np.zeros(self.nx)
-        out[self.ih] = self.kt * self.N - self.kj * (d * d).sum(axis=0) / (h * h)
-        t = 2.0 * self.kj * d / h
-        gM = np.zeros_like(M)
-        gM[:, 1:] += t
-        gM[:, :-1] -= t
-        inside = self.iM >= 0
-        out[self.iM[inside]] = gM[inside]
-        return out
-
-    def constraints(self, x: np.ndarray) -> np.ndarray:
-        h, M, v, q, a, c = self.unpack(x)
-        M0, M1, v0 = M[:, :-1], M[:, 1:], v[:, :-1]
-        out = np.empty(self.ng)
-        out[self.r_pos] = q[:, 1:] - q[:, :-1] - h * v0 - h * h * (2 * M0 + M1) / 6
-        out[self.r_vel] = v[:, 1:] - v0 - h * (M0 + M1) / 2
-        out[self.r_sum] = c - np.concatenate([[0.0], c[:-1]]) - h
-        out[self.r_root] = v[:, 1:-1] / self.V + np.cos(2 * a[:, 1:-1])
-        for k, s in enumerate(SIDES):
-            out[self.r_jerk[k]] = self.J * h - s * (M1 - M0)
-            r = _roots(a, k)[0]
-            a0, a1 = r[:, :-1], r[:, 1:]
-            out[self.r_peak[k]] = a0 * a0 - s * M0 * h / (2 * self.V) + a0 * a1
-        return out
-
-    def _jacobian_terms(self, x: np.ndarray, structure: bool = False):
-        """The Jacobian's entries as (rows, cols, values), concatenated in one fixed order."""
-        h, M, v, q, a, c = self.unpack(x)
-        M0, M1, v0 = M[:, :-1], M[:, 1:], v[:, :-1]
-        iM0, iM1, iv0, iv1 = self.iM[:, :-1], self.iM[:, 1:], self.iv[:, :-1], self.iv[:, 1:]
-        ih = np.broadcast_to(self.ih, (self.N, self.n))
-        terms = [(self.r_pos, self.iq[:, 1:], 1.0), (self.r_pos, self.iq[:, :-1], -1.0),
-                 (self.r_pos, ih, -v0 - h * (2 * M0 + M1) / 3), (self.r_pos, iv0, -h),
-                 (self.r_pos, iM0, -h * h / 3), (self.r_pos, iM1, -h * h / 6),
-                 (self.r_vel, iv1, 1.0), (self.r_vel, iv0, -1.0), (self.r_vel, ih, -(M0 + M1) / 2),
-                 (self.r_vel, iM0, -h / 2), (self.r_vel, iM1, -h / 2),
-                 (self.r_sum, self.ic, 1.0), (self.r_sum[1:], self.ic[:-1], -1.0), (self.r_sum, self.ih, -1.0)]
-        ia = self.ia
-        terms += [(self.r_root, self.iv[:, 1:-1], 1.0 / self.V),
-                  (self.r_root, ia[:, 1:-1], -2 * np.sin(2 * a[:, 1:-1]))]
-        for k, s in enumerate(SIDES):
-            r, dr, _ = _roots(a, k)
-            a0, a1 = r[:, :-1], r[:, 1:]
-            terms += [(self.r_jerk[k], ih, self.J), (self.r_jerk[k], iM1, -s), (self.r_jerk[k], iM0, s),
-                      (self.r_peak[k], ia[:, :-1], (2 * a0 + a1) * dr[:, :-1]),
-                      (self.r_peak[k], ia[:, 1:], a0 * dr[:, 1:]),
-                      (self.r_peak[k], iM0, -s * h / (2 * self.V)), (self.r_peak[k], ih, -s * M0 / (2 * self.V))]
-        return _flatten(terms, structure)
-
-    def _hessian_terms(self, x: np.ndarray, sigma: float, lam: np.ndarray, structure: bool = False):
-        """The Hessian of sigma f + lam' g as (rows, cols, values), either triangle, in one fixed order."""
-        h, M, _, _, a, _ = self.unpack(x)
-        M0, M1 = M[:, :-1], M[:, 1:]
-        d = M1 - M0
-        iM0, iM1, iv0 = self.iM[:, :-1], self.iM[:, 1:], self.iv[:, :-1]
-        ih = np.broadcast_to(self.ih, (self.N, self.n))
-        w = sigma * self.kj * 2.0                      # d^2/h: [2/h, -2d/h^2; -2d/h^2, 2d^2/h^3] in (d, h)
-        lp, lv = lam[self.r_pos], lam[self.r_vel]
-        terms = [(iM1, iM1, w / h), (iM0, iM0, w / h), (iM0, iM1, -w / h),
-                 (iM1, ih, -w * d / h ** 2), (iM0, ih, w * d / h ** 2), (ih, ih, w * d * d / h ** 3),
-                 (ih, ih, -lp * (2 * M0 + M1) / 3), (ih, iv0, -lp), (ih, iM0, -lp * 2 * h / 3),
-                 (ih, iM1, -lp * h / 3), (ih, iM0, -lv / 2), (ih, iM1, -lv / 2)]
-        ia = self.ia
-        terms += [(ia[:, 1:-1], ia[:, 1:-1], -4 * np.cos(2 * a[:, 1:-1]) * lam[self.r_root])]
-        for k, s in enumerate(SIDES):
-            lk = lam[self.r_peak[k]]
-            r, dr, ddr = _roots(a, k)
-            a0, a1, d0, d1 = r[:, :-1], r[:, 1:], dr[:, :-1], dr[:, 1:]
-            # g = a0^2 + a0 a1 (+ linear terms) as a function of the angles at both ends
-            terms += [(ia[:, :-1], ia[:, :-1], lk * (2 * d0 * d0 + (2 * a0 + a1) * ddr[:, :-1])),
-                      (ia[:, :-1], ia[:, 1:], lk * d0 * d1), (ia[:, 1:], ia[:, 1:], lk * a0 * ddr[:, 1:]),
-                      (iM0, ih, -s * lk / (2 * self.V))]
-        return _flatten(terms, structure)
-
-    def jacobian(self, x: np.ndarray) -> np.ndarray:
-        """The Jacobian's nonzeros in its CSC order."""
-        return np.bincount(self.jac_slot, self._jacobian_terms(x)[2][self.jac_keep], self.jac_nnz)
-
-    def hessian(self, x: np.ndarray, sigma: float, lam: np.ndarray) -> np.ndarray:
-        """The upper triangle's nonzeros of the Lagrangian's Hessian in its CSC order."""
-        return np.bincount(self.hess_slot, self._hessian_terms(x, sigma, lam)[2][self.hess_keep], self.hess_nnz)
-
-    def x0(self, h0: np.ndarray) -> np.ndarray:
-        """The NLP's start at durations h0: the spline of h0 fills the knots; each angle starts where both
-        margins are >= FLOOR (a root at its bound 0 has no slope: IPOPT then crawled, 205 iterations
-        instead of 33 on the random 6-joint task at 200 intervals from 0.6 T_m)."""
-        k = spline.solve(h0[None], self.W)
-        M, q = k.M[0], k.q[0]
-        v = np.zeros_like(M)
-        v[:, 1:-1] = k.velocity_bounds()[0][0][:, 1:]          # the left-end velocity of every interval
-        x = np.zeros(self.nx)
-        x[self.ih], x[self.ic] = h0, np.cumsum(h0)
-        inside = self.iM >= 0
-        x[self.iM[inside]], x[self.iv[inside]] = M[inside], v[inside]
-        x[self.iq[:, [1, self.n - 1]]] = q[:, [1, self.n - 1]]
-        x[self.ia[inside]] = 0.5 * np.arccos(-np.clip(v / self.V, FLOOR - 1, 1 - FLOOR))[inside]
-        return x
-
-    def violation(self, x: np.ndarray, g: np.ndarray) -> float:
-        """The NLP's max violation of rows and bounds at (x, g)."""
-        return max(float(np.max(np.maximum(self.lbg - g, g - self.ubg), initial=0.0)),
-                   float(np.max(np.maximum(self.lbx - x, x - self.ubx), initial=0.0)))
-
-
-def _roots(theta: np.ndarray, k: int):
-    """The margin root of side k, sqrt(1 -/+ v / V), at the angles theta (v = -V cos 2 theta): its value and
-    first and second derivatives in theta (sqrt 2 cos theta for the upper limit, sqrt 2 sin theta for the lower)."""
-    c, s = np.sqrt(2) * np.cos(theta), np.sqrt(2) * np.sin(theta)
-    return (c, -s, -c) if k == 0 else (s, c, -s)
-
-
-def _flatten(terms, structure: bool):
-    """Concatenate (rows, cols, values) terms; the index arrays only when ``structure`` (they are fixed).
-
-    Every term's values are broadcast to its index arrays' shape into one preallocated vector.
-    """
-    sizes = [np.broadcast(r, c).size for r, c, _ in terms]
-    values = np.empty(sum(sizes))
-    at = 0
-    for (r, c, v), size in zip(terms, sizes):
-        values[at:at + size] = np.broadcast_to(v, np.broadcast(r, c).shape).ravel() if np.ndim(v) else v
-        at += size
-    if not structure:
-        return None, None, values
-    rows = np.concatenate([np.broadcast_to(r, np.broadcast(r, c).shape).ravel() for r, c, _ in terms])
-    cols = np.concatenate([np.broadcast_to(c, np.broadcast(r, c).shape).ravel() for r, c, _ in terms])
-    return rows, cols, values
 
 
 def _callback(name: str, inputs, outputs):

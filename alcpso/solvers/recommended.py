@@ -100,10 +100,9 @@ def recommended(problem: TimeJerkProblem, settings: RecommendedSettings, sqp_set
     """
     t0 = time.perf_counter()
     extra = []
-    # The large-scale NLP has no torque or energy terms: a task with them stays on SLSQP.
-    if problem.intervals >= settings.large_intervals and problem.dynamics is None:
-        from . import largescale
+    from . import largescale
 
+    if problem.intervals >= settings.large_intervals and largescale.supports(problem):
         say = largescale.stderr_line if say is None else say
         if largescale.available():
             a = largescale.run(problem, tol=settings.large_tol, max_iter=settings.large_max_iter, say=say)
