@@ -72,6 +72,19 @@ class ArmDynamics:
         iq, nq = np.asarray(arm._iq), np.asarray(arm._nq)
         self._iq, self._one = iq, nq == 1                   # a continuous joint has 2 (cos, sin)
         self._x0 = x0
+        self._chain = list(arm._joint_ids)
+
+    def __getstate__(self):
+        """Pickled without the pinocchio module (a process pool's workers import it again)."""
+        state = self.__dict__.copy()
+        state["_pin"] = None
+        state.pop("_torque_jacobian", None)       # a casadi Function, made again where it is needed
+        return state
+
+    def __setstate__(self, state):
+        import pinocchio
+
+        self.__dict__.update(state, _pin=pinocchio)
 
     def _child_link(self, model, jid: int) -> str:
         bodies = [f.name for f in model.frames if f.type == self._pin.FrameType.BODY and f.parentJoint == jid]
@@ -104,23 +117,97 @@ class ArmDynamics:
         shape, X, V, A = self._inputs(q, qd, qdd)
         pin, model, data = self._pin, self.model, self.data
         S, iv, N = X.shape[0], self._iv, self.joints
-        tau = np.empty((S, N))
-        out = np.empty((3, S, N, N))
+        tau = np.empty((S, model.nv))
+        out = np.empty((3, S, model.nv, model.nv))
         for k in range(S):                          # one C++ call per sample
-            tau[k] = pin.rnea(model, data, X[k], V[k], A[k])[iv]
-            dq, dv, M = pin.computeRNEADerivatives(model, data, X[k], V[k], A[k])
-            out[0, k], out[1, k] = dq[np.ix_(iv, iv)], dv[np.ix_(iv, iv)]
-            out[2, k] = M[np.ix_(iv, iv)]
+            tau[k] = pin.rnea(model, data, X[k], V[k], A[k])
+            out[0, k], out[1, k], out[2, k] = pin.computeRNEADerivatives(model, data, X[k], V[k], A[k])
+        if model.nv != N or not np.array_equal(iv, np.arange(N)):
+            tau, out = tau[:, iv], out[:, :, iv][..., iv]
         # Pinocchio fills the upper triangle of the mass matrix only.
-        upper = np.triu(out[2])
-        out[2] = upper + np.swapaxes(np.triu(out[2], 1), -1, -2)
+        out[2] = np.triu(out[2]) + np.swapaxes(np.triu(out[2], 1), -1, -2)
         out *= DEG
         return (tau.reshape(shape + (N,)),) + tuple(d.reshape(shape + (N, N)) for d in out)
+
+    def symbolic(self):
+        """τ(y) as a casadi Function of y = (q, q̇, q̈) (3N, degrees): RNEA written out in casadi's SX, so
+        that its exact first and second derivatives come from casadi (Pinocchio's Python bindings give
+        no second derivatives). The chain's joints move; every other joint stays at its neutral value.
+
+        Raises
+        ------
+        ValueError
+            A joint of the chain is neither revolute nor prismatic.
+        """
+        import casadi as ca
+
+        pin, model, N = self._pin, self.model, self.joints
+        data = model.createData()
+        pin.forwardKinematics(model, data, self._x0)
+        y = ca.SX.sym("y", 3 * N)
+        q, qd, qdd = (y[k * N:(k + 1) * N] * DEG for k in range(3))
+        zero = ca.SX.zeros(3, 1)
+        vel, acc = {0: (zero, zero)}, {0: (-ca.DM(model.gravity.linear), zero)}
+        frames, force, axes = {}, {}, {}
+        for i in range(1, model.njoints):
+            placement = model.jointPlacements[i]
+            R, p = ca.DM(placement.rotation), ca.DM(placement.translation)
+            S = np.zeros(6)
+            if i in self._chain:
+                k = self._chain.index(i)
+                S = np.asarray(data.joints[i].S, float).ravel()
+                lin, ang = S[:3], S[3:]
+                if np.linalg.norm(ang) > 0 and np.linalg.norm(lin) == 0:
+                    w = ca.DM(ang)
+                    W = ca.skew(w)
+                    R = ca.mtimes(R, ca.DM.eye(3) + ca.sin(q[k]) * W + (1 - ca.cos(q[k])) * ca.mtimes(W, W))
+                elif np.linalg.norm(lin) > 0 and np.linalg.norm(ang) == 0:
+                    p = p + ca.mtimes(R, ca.DM(lin)) * q[k]
+                else:
+                    raise ValueError(f"joint {model.names[i]!r} is neither revolute nor prismatic")
+                sd, sdd = ca.DM(S) * qd[k], ca.DM(S) * qdd[k]
+            else:
+                sd = sdd = ca.SX.zeros(6, 1)
+            frames[i], axes[i] = (R, p), S
+            pv, pw = vel[model.parents[i]]
+            pa, pal = acc[model.parents[i]]
+            Rt = R.T
+            v = ca.mtimes(Rt, pv - ca.cross(p, pw)) + sd[:3]
+            w = ca.mtimes(Rt, pw) + sd[3:]
+            a = ca.mtimes(Rt, pa - ca.cross(p, pal)) + sdd[:3] + ca.cross(w, sd[:3]) + ca.cross(v, sd[3:])
+            al = ca.mtimes(Rt, pal) + sdd[3:] + ca.cross(w, sd[3:])
+            vel[i], acc[i] = (v, w), (a, al)
+            inertia = model.inertias[i]
+            hf, hn = _inertia_times(inertia, v, w)
+            ff, fn = _inertia_times(inertia, a, al)
+            force[i] = [ff + ca.cross(w, hf), fn + ca.cross(w, hn) + ca.cross(v, hf)]
+        tau = [None] * N
+        for i in range(model.njoints - 1, 0, -1):
+            f, n = force[i]
+            if i in self._chain:
+                S = axes[i]
+                tau[self._chain.index(i)] = ca.dot(ca.DM(S[:3]), f) + ca.dot(ca.DM(S[3:]), n)
+            parent = model.parents[i]
+            if parent > 0:
+                R, p = frames[i]
+                fp = ca.mtimes(R, f)
+                force[parent][0] += fp
+                force[parent][1] += ca.mtimes(R, n) + ca.cross(p, fp)
+        return ca.Function("tau", [y], [ca.vertcat(*tau)])
 
     def static(self, q) -> np.ndarray:
         """The torques that hold configurations q (..., N), deg, still against gravity: N m."""
         q = np.asarray(q, float)
         return self.torques(q, np.zeros_like(q), np.zeros_like(q))
+
+
+def _inertia_times(inertia, lin, ang):
+    """A spatial inertia (mass, centre of mass c, rotational inertia about c) times a motion: a force."""
+    import casadi as ca
+
+    c = ca.DM(inertia.lever)
+    f = float(inertia.mass) * (lin - ca.cross(c, ang))
+    return f, ca.mtimes(ca.DM(inertia.inertia), ang) + ca.cross(c, f)
 
 
 def from_environment(robot, arm=None) -> ArmDynamics:

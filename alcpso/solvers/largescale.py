@@ -22,19 +22,21 @@ Memory is O(n): every array is a fixed multiple of n N.
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import sys
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from ..errors import InputError
-from ..limits import Family
 from ..problem import TimeJerkProblem
 from ..schema import MIN_H
 from .nlp import Nlp, Unsupported
 
-__all__ = ["Answer", "Nlp", "Unsupported", "available", "check_memory", "run", "supports"]
+__all__ = ["Answer", "Nlp", "Unsupported", "available", "check_memory", "run"]
 
 STRICT = 1e-7                  # max violation of the exact check that counts as feasible
 BYTES_PER_UNIT = 30_000        # peak bytes per interval and joint (numpy, IPOPT, MUMPS): measured 17 kB
@@ -47,11 +49,6 @@ def available() -> bool:
     import importlib.util
 
     return importlib.util.find_spec("casadi") is not None
-
-
-def supports(problem: TimeJerkProblem) -> bool:
-    """Whether every family of the problem has its rows on this path."""
-    return all(type(f).sparse is not Family.sparse for f in problem.families)
 
 
 def memory_estimate(intervals: int, joints: int) -> float:
@@ -250,9 +247,32 @@ class Solver:
 
     def solve(self, x0: np.ndarray) -> tuple[np.ndarray, int, str]:
         nlp = self.nlp
-        sol = self.solver(x0=x0, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg)
+        with _one_blas_thread():
+            sol = self.solver(x0=x0, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg)
         st = self.solver.stats()
         return np.array(sol["x"]).ravel(), int(st.get("iter_count", 0)), str(st.get("return_status", "?"))
+
+
+@contextlib.contextmanager
+def _one_blas_thread():
+    """One thread in the OpenBLAS that casadi ships for MUMPS (threadpoolctl does not know its name), for
+    the duration of a solve: on 2 cores its threads spun more than they worked (ur5_torque at 200 intervals,
+    K_T = 0.5: 5.2 s instead of 7.3 s, most of the difference system time)."""
+    import casadi
+
+    try:                                  # the soname MUMPS links to (the wheel's other names are copies)
+        lib = ctypes.CDLL(str(Path(casadi.__file__).parent / "libcasadi-tp-openblas.so.0"))
+    except OSError:
+        lib = None
+    if lib is None or not hasattr(lib, "openblas_set_num_threads"):
+        yield
+        return
+    before = lib.openblas_get_num_threads()
+    lib.openblas_set_num_threads(1)
+    try:
+        yield
+    finally:
+        lib.openblas_set_num_threads(before)
 
 
 def pull_inside(problem: TimeJerkProblem, h: np.ndarray) -> tuple[np.ndarray, float]:
@@ -303,19 +323,31 @@ def run(problem: TimeJerkProblem, margin: float = 1e-9, tol: float = 1e-7, max_i
             state["last"] = now
         return 0
 
-    nlp = Nlp(problem, margin)
-    solver = Solver(nlp, tol, max_iter, iteration if say is not None else None)
-    t1 = time.perf_counter()
-    answers = []
-    for start in (starts(problem) if h0 is None else [problem.check_h(h0)[0]]):
-        x, iters, status = solver.solve(nlp.x0(start))
-        h, c = pull_inside(problem, np.maximum(x[nlp.ih], MIN_H))
-        e = problem.evaluate(h[None])
-        answers.append((h, float(e.objective[0]), float(e.max_violation[0]), iters, status, c))
-        if status in SUCCESS and answers[-1][2] <= STRICT:
+    from ..torques import POINTS, points
+
+    samples, build, solve, answers = points(problem.intervals), 0.0, 0.0, []
+    tries = starts(problem) if h0 is None else [problem.check_h(h0)[0]]
+    while True:
+        t1 = time.perf_counter()
+        nlp = Nlp(problem, margin, samples)
+        solver = Solver(nlp, tol, max_iter, iteration if say is not None else None)
+        t2 = time.perf_counter()
+        build += t2 - t1
+        for start in tries:
+            x, iters, status = solver.solve(nlp.x0(start))
+            h, c = pull_inside(problem, np.maximum(x[nlp.ih], MIN_H))
+            e = problem.evaluate(h[None])
+            answers.append((h, float(e.objective[0]), float(e.max_violation[0]), iters, status, c))
+            if status in SUCCESS and answers[-1][2] <= STRICT:
+                break
+        solve += time.perf_counter() - t2
+        best = min(answers, key=lambda a: (a[2] > STRICT, a[1], a[2]))
+        if best[2] <= STRICT or samples >= POINTS or problem.dynamics is None:
             break
-    h, f, viol, _, status, c = min(answers, key=lambda a: (a[2] > STRICT, a[1], a[2]))
-    return Answer(h, f, viol, t1 - t0, time.perf_counter() - t1, sum(a[3] for a in answers), status, c,
+        # Between the samples the exact check found a torque outside its limit: twice the samples, from there.
+        samples, tries = min(POINTS, 2 * samples), [best[0]]
+    h, f, viol, _, status, c = best
+    return Answer(h, f, viol, build, solve, sum(a[3] for a in answers), status, c,
                   len(answers))
 
 

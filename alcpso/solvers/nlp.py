@@ -72,7 +72,7 @@ class Nlp:
 
     Index arrays map (joint, knot) or (joint, interval) to a variable or a row; -1 marks a fixed value
     (the zero end velocities and accelerations, the plan points). ``margin`` shrinks every limit
-    (relative) inside the NLP.
+    (relative) inside the NLP; ``torque_samples`` is the torque family's samples per interval.
 
     Raises
     ------
@@ -80,14 +80,18 @@ class Nlp:
         A family of the problem has no part on this path.
     """
 
-    def __init__(self, problem: TimeJerkProblem, margin: float):
+    def __init__(self, problem: TimeJerkProblem, margin: float, torque_samples: int | None = None):
+        from ..torques import points
+
         W = problem.waypoints
+        self.torque_samples = points(W.shape[1] + 1) if torque_samples is None else int(torque_samples)
         N, K = W.shape
         n = K + 1
         self.problem, self.W, self.N, self.n, self.shrink = problem, W, N, n, 1.0 - margin
         self.kt, self.kj = problem.k_t, problem.alpha * (1.0 - problem.k_t)
         self.nx = self.ng = 0
         self._xb, self._gb = [], []
+        self.shared = {}                   # what two families' parts share (one torque sampling)
         self.ih = self.variables((n,), (0,), MIN_H, np.inf)
         self.ih_grid = np.broadcast_to(self.ih, (N, n))
         self.iM, self.iv, self.iq = (np.full((N, n + 1), -1) for _ in range(3))

@@ -19,6 +19,10 @@ Why this shape (measured over the suite, docs/solvers.md):
   large-scale path (``largescale``: IPOPT on the sparse formulation, every limit exact) takes over when
   casadi is installed. Its answer is re-judged by ``problem.evaluate``; outside 1e-7 the SLSQP path
   runs (with it as one more start).
+- A task with dynamics (torque limits, the energy term) takes the large-scale path at any size: there
+  SLSQP's smooth rows differentiate every torque sample along all n directions of h, and the pool costs a
+  torque evaluation per point. On ur5_torque (14 intervals) IPOPT took 0.4 to 1.0 s for the same f
+  (within 5e-9), this SLSQP path 2.4 to 2.6 s; at 7 intervals 0.3 to 0.55 s against 1.1 to 1.5 s.
 
 Deterministic: the pool is drawn from ``numpy.random.default_rng(seed)`` only, and the SLSQP runs use one
 BLAS thread.
@@ -102,7 +106,7 @@ def recommended(problem: TimeJerkProblem, settings: RecommendedSettings, sqp_set
     extra = []
     from . import largescale
 
-    if problem.intervals >= settings.large_intervals and largescale.supports(problem):
+    if problem.intervals >= settings.large_intervals or (problem.dynamics is not None and largescale.available()):
         say = largescale.stderr_line if say is None else say
         if largescale.available():
             a = largescale.run(problem, tol=settings.large_tol, max_iter=settings.large_max_iter, say=say)
