@@ -248,7 +248,8 @@ def cma_es(problem: TimeJerkProblem, lo_fraction: float, seed: int, budget: int,
 def casadi_ipopt(problem: TimeJerkProblem, samples: int = 10, tol: float = 1e-8,
                  max_iter: int = 3000) -> tuple[np.ndarray, int, str]:
     """CasADi + IPOPT on the simultaneous formulation with velocity sampled at ``samples`` points per
-    interval (ends included); re-judge its h with ``problem.evaluate`` (between samples it may exceed).
+    interval (ends included), torques as ours are (``_casadi_torque_rows``); re-judge its h with
+    ``problem.evaluate`` (between samples it may exceed).
 
     Returns
     -------
@@ -288,6 +289,8 @@ def casadi_ipopt(problem: TimeJerkProblem, samples: int = 10, tol: float = 1e-8,
             (Jc * H - dM, 0.0, np.inf), (Jc * H + dM, 0.0, np.inf), (ca.sum2(h), -np.inf, lim.total_time_s)]
     for tau in np.linspace(0.0, 1.0, samples):
         rows.append(((v0 + H * (M0 * tau + dM * (tau * tau / 2))) / Vc, -1.0, 1.0))
+    if problem.dynamics is not None:
+        f = f + _casadi_torque_rows(ca, problem, q, v0, M0, dM, H, rows)
     g = ca.vertcat(*[ca.vec(r) for r, _, _ in rows])
     lbg = np.concatenate([np.full(ca.vec(r).shape[0], lo) for r, lo, _ in rows])
     ubg = np.concatenate([np.full(ca.vec(r).shape[0], hi) for r, _, hi in rows])
@@ -305,6 +308,35 @@ def casadi_ipopt(problem: TimeJerkProblem, samples: int = 10, tol: float = 1e-8,
     stats = solver.stats()
     hs = np.clip(np.array(sol["x"]).ravel()[:n], MIN_H, None)
     return hs, int(stats.get("iter_count", 0)), f"IPOPT {stats.get('return_status', '?')}, build {build:.2f} s"
+
+
+def _casadi_torque_rows(ca, problem, q, v0, M0, dM, H, rows):
+    """The torque rows (appended to ``rows``) and the energy term of ``casadi_ipopt``, as a CasADi user writes
+    them: RNEA as an SX function (``ArmDynamics.symbolic``) at the same samples as ours (``torques.points``
+    per interval, held to ``torques.MARGIN`` of the limit), mapped over the intervals; the energy by the
+    same trapezoid rule. CasADi differentiates it all, exact Hessian included."""
+    from .torques import MARGIN, points
+
+    W = problem.waypoints
+    N, n = W.shape[0], W.shape[1] + 1
+    S = points(n)
+    rnea = problem.dynamics.symbolic().map(n)
+    q0 = q[:, :-1]
+    taus = []
+    for u in np.arange(S + 1) / S:                        # the last, u = 1, only for the energy
+        pos = q0 + u * H * v0 + H * H * (u * u / 2 * M0 + u ** 3 / 6 * dM)
+        vel = v0 + u * H * M0 + u * u * H * dM / 2
+        acc = M0 + u * dM
+        taus.append(rnea(ca.vertcat(pos, vel, acc)))       # (N, n)
+    if problem.torque_limited:
+        T = ca.repmat(ca.DM(MARGIN * np.asarray(problem.limits.torque_nm, float)), 1, n)
+        rows.extend((tau / T, -1.0, 1.0) for tau in taus[:-1])
+    if problem.k_e <= 0:
+        return 0.0
+    w = np.ones(S + 1)
+    w[0] = w[-1] = 0.5
+    h = H[0, :]
+    return problem.k_e * sum(wk / S * ca.sum2(h * ca.sum1(tau * tau)) for wk, tau in zip(w, taus))
 
 
 class Traced:

@@ -27,20 +27,25 @@ TIME_FACTOR = 2.0
 # (benchmarks/best_known.py --dense). suite() leaves them out unless asked, so that what loops over the
 # suite (tests, 08_benchmark_suite, SLSQP's best-known) stays fast.
 DENSE = ("circle_193", "circle_385", "circle_999", "random_6x200")
+# Real arms whose tasks take seconds (a 7-joint Panda refining its plan to a path tolerance): left out of
+# suite() too unless asked; benchmarks/robot_tasks.py and tests/test_robot_tasks.py run them.
+ROBOTS = ("panda_rectangle",)
 
 
-def suite(dense: bool = False) -> list[Path]:
+def suite(dense: bool = False, robots: bool = False) -> list[Path]:
     """The suite's task files, sorted by name.
 
     Parameters
     ----------
     dense : bool
         Include the DENSE tasks (hundreds of intervals).
+    robots : bool
+        Include the ROBOTS tasks (real arms, seconds each).
 
     Returns
     -------
     list of pathlib.Path
-        Every ``*.toml`` under the shipped ``data/problems/`` (the DENSE ones only if ``dense``).
+        Every ``*.toml`` under the shipped ``data/problems/`` (the DENSE and ROBOTS ones only if asked).
 
     Examples
     --------
@@ -48,7 +53,8 @@ def suite(dense: bool = False) -> list[Path]:
     >>> "paper" in [p.stem for p in problems.suite()]
     True
     """
-    return sorted(p for p in resources.data("problems").glob("*.toml") if dense or p.stem not in DENSE)
+    skip = (() if dense else DENSE) + (() if robots else ROBOTS)
+    return sorted(p for p in resources.data("problems").glob("*.toml") if p.stem not in skip)
 
 
 def task(name: str) -> schema.Environment:
@@ -69,7 +75,7 @@ def task(name: str) -> schema.Environment:
     >>> problems.task("five_joint").joints
     5
     """
-    files = {p.stem: p for p in suite(dense=True)}
+    files = {p.stem: p for p in suite(dense=True, robots=True)}
     if name not in files:
         raise InputError(f"unknown suite task {name!r} (known: {', '.join(files)})")
     return environment.load(files[name])

@@ -44,13 +44,15 @@ def readme_example(tmp_path: Path) -> Path:
 
 
 def environments_in_data() -> list:
-    """Every environment file in data/; the dense tasks (problems.DENSE, hundreds of intervals) as skips:
-    every notebook at that size is a benchmark (14_scaling and benchmarks/scaling.py cover them)."""
+    """Every environment file in data/; the dense tasks (problems.DENSE, hundreds of intervals) and the real
+    arms' (problems.ROBOTS, seconds a solve) as skips: every notebook at that size is a benchmark
+    (14_scaling, benchmarks/scaling.py and benchmarks/robot_tasks.py cover them, tests/test_robot_tasks.py
+    the Panda's command)."""
     out = []
     for p in sorted(p for p in resources.data().rglob("*.toml") if "[limits]" in p.read_text(encoding="utf-8")):
-        dense = p.parent.name == "problems" and p.stem in problems.DENSE
-        out.append(pytest.param(p, marks=pytest.mark.skip(reason="dense task: 14_scaling covers it")) if dense
-                   else p)
+        skip = p.parent.name == "problems" and p.stem in problems.DENSE + problems.ROBOTS
+        out.append(pytest.param(p, marks=pytest.mark.skip(reason="dense or real-arm task: a benchmark covers it"))
+                   if skip else p)
     return out
 
 

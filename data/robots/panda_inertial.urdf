@@ -10,7 +10,7 @@
      "upstream: franka_ros ... license: Apache 2.0"; the rest of example-robot-data is BSD-3-Clause),
      copyright of the original authors (Franka Emika GmbH and the franka_ros contributors;
      example-robot-data: LAAS-CNRS, University of Edinburgh, INRIA). Full text:
-     https://www.apache.org/licenses/LICENSE-2.0
+     https://www.apache.org/licenses/LICENSE-2.0 (a copy beside this file: LICENSE-panda)
      Changed here (a modified file, Apache-2.0 section 4(b)):
      - kept links panda_link0..panda_link8 and joints panda_joint1..7 and the fixed panda_joint8; removed
        the hand (panda_hand_joint, panda_hand, panda_hand_tcp and its joint, both fingers and their
