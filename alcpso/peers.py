@@ -317,8 +317,7 @@ def _casadi_torque_rows(ca, problem, q, v0, M0, dM, H, rows):
     same trapezoid rule. CasADi differentiates it all, exact Hessian included."""
     from .torques import MARGIN, points
 
-    W = problem.waypoints
-    N, n = W.shape[0], W.shape[1] + 1
+    n = problem.intervals
     S = points(n)
     rnea = problem.dynamics.symbolic().map(n)
     q0 = q[:, :-1]

@@ -159,7 +159,7 @@ def report(cli_rows, warm_rows, dense_rows, argv) -> str:
         fs = [r[f"{s}_f"] for s in ("recommended", "casadi", "sqp") if f"{s}_f" in r and r[f"{s}_viol"] <= STRICT]
         best = min(fs) if fs else float("nan")
 
-        def gap(s):
+        def gap(s, r=r, best=best):
             return r[f"{s}_f"] / best - 1.0 if f"{s}_f" in r else None
 
         out.append(f"| {r['n']} | {r['kt']:g} | {r['recommended_s']:.2f} | {r['casadi_s']:.2f} | "
