@@ -8,6 +8,8 @@ everything around it (the configurations, the unit changes, the chain rule) is d
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 
 from .errors import InputError
@@ -229,8 +231,26 @@ def from_environment(robot, arm=None) -> ArmDynamics:
     if robot is None or robot.model != "urdf":
         what = "a joint-space task" if robot is None else f"a {robot.model} arm"
         raise InputError(f"torques need a [robot] with inertias (model = \"urdf\"); {what} has none")
-    arm = arm if arm is not None else URDFArm.from_environment(robot)
-    return ArmDynamics(arm, robot.gravity_m_s2, robot.payload_kg, robot.payload_com_mm)
+    if arm is not None:
+        return ArmDynamics(arm, robot.gravity_m_s2, robot.payload_kg, robot.payload_com_mm)
+    try:
+        stat = os.stat(robot.urdf)
+        key = (robot, stat.st_mtime_ns, stat.st_size)
+    except (OSError, TypeError):
+        key = None
+    known = _MADE.get(key) if key is not None else None
+    if known is None:
+        known = ArmDynamics(URDFArm.from_environment(robot), robot.gravity_m_s2, robot.payload_kg,
+                            robot.payload_com_mm)
+        if key is not None:
+            _MADE.clear()                   # the last arm only: a study or a refinement asks for it again
+            _MADE[key] = known
+    return known
+
+
+# The dynamics last made from a [robot] section (and its URDF file's state): each round of a path
+# tolerance builds its problem again, and with the same object its compiled torque function is reused.
+_MADE: dict = {}
 
 
 def maybe(robot, known=None):

@@ -172,6 +172,7 @@ def _run(args) -> int:
         if orientation is not None:
             out["orientation_deviation_deg"] = orientation.summary()
         if refined is not None:
+            out["wall_s"] = refined.wall_s                   # the whole refinement, every round
             out["plan_points"] = refined.plan_points
             out["plan_times_s"] = refined.plan_times_s.tolist()
             out["deviation_met"] = refined.met

@@ -37,10 +37,13 @@ class Columns:
 class Family:
     """A kind of limit (or a term of the objective) and its three views; see the module docstring.
 
-    ``part`` names the field of ``Evaluation`` that reports the family's own value (``part_value``).
+    ``part`` names the field of ``Evaluation`` that reports the family's own value (``part_value``);
+    ``sampled`` says that its NLP rows hold at samples of each interval (``Nlp.torque_samples``), not
+    everywhere.
     """
 
     part: str | None = None
+    sampled = False
 
     def part_value(self, batch: Batch) -> np.ndarray | None:
         return None

@@ -16,6 +16,8 @@ from . import Batch, Columns, Family, Part, unit_rows
 class Torque(Family):
     """|τ_j(t)| <= T_j."""
 
+    sampled = True
+
     def columns(self, problem) -> Columns:
         return Columns(tuple(f"torque[q{j + 1}]" for j in range(problem.joints)), "N m",
                        tuple(map(float, problem.limits.torque_nm)))

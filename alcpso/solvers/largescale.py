@@ -42,6 +42,8 @@ STRICT = 1e-7                  # max violation of the exact check that counts as
 BYTES_PER_UNIT = 30_000        # peak bytes per interval and joint (numpy, IPOPT, MUMPS): measured 17 kB
 BASE_BYTES = 200e6             # the interpreter, numpy, casadi
 PROGRESS_S = 3.0               # a progress line on stderr every this many seconds
+SCREEN_SAMPLES = 2             # torque samples per interval of the first solve of a task with dynamics
+ACTIVE = 0.9                   # past this fraction of a sampled limit, the family's own samples are solved
 
 
 def available() -> bool:
@@ -300,6 +302,11 @@ def run(problem: TimeJerkProblem, margin: float = 1e-9, tol: float = 1e-7, max_i
 
     IPOPT runs from each of ``starts`` (or from ``h0`` alone) until one run succeeds with an exactly
     feasible answer; else the best answer (strictly feasible first, then the least f) is returned.
+    A task with a sampled family (torque) is solved first at ``SCREEN_SAMPLES`` samples per interval;
+    where its limit comes within ``ACTIVE`` of binding, or the check finds it outside between the samples,
+    it is solved again with the family's own samples (``torques.points``; doubled, up to POINTS, while
+    still outside). On the Panda's rectangle (29 intervals, torques at 42 % of their limits) that took
+    one solve of 0.4 s instead of 1.2 s; on ur5_torque (binding) one more solve of 0.3 s.
     ``say(line)`` gets a progress line every few seconds.
 
     Examples
@@ -325,7 +332,8 @@ def run(problem: TimeJerkProblem, margin: float = 1e-9, tol: float = 1e-7, max_i
 
     from ..torques import POINTS, points
 
-    samples, build, solve, answers = points(problem.intervals), 0.0, 0.0, []
+    full = points(problem.intervals)
+    samples, build, solve, answers, iterations, started, before = min(full, SCREEN_SAMPLES), 0.0, 0.0, [], 0, 0, None
     tries = starts(problem) if h0 is None else [problem.check_h(h0)[0]]
     while True:
         t1 = time.perf_counter()
@@ -333,22 +341,46 @@ def run(problem: TimeJerkProblem, margin: float = 1e-9, tol: float = 1e-7, max_i
         solver = Solver(nlp, tol, max_iter, iteration if say is not None else None)
         t2 = time.perf_counter()
         build += t2 - t1
+        state["last"] = t2
         for start in tries:
             x, iters, status = solver.solve(nlp.x0(start))
             h, c = pull_inside(problem, np.maximum(x[nlp.ih], MIN_H))
             e = problem.evaluate(h[None])
-            answers.append((h, float(e.objective[0]), float(e.max_violation[0]), iters, status, c))
+            answers.append((h, float(e.objective[0]), float(e.max_violation[0]), iters, status, c, e.g[0]))
             if status in SUCCESS and answers[-1][2] <= STRICT:
                 break
         solve += time.perf_counter() - t2
+        iterations += sum(a[3] for a in answers)
+        started += len(answers)
         best = min(answers, key=lambda a: (a[2] > STRICT, a[1], a[2]))
-        if best[2] <= STRICT or samples >= POINTS or problem.dynamics is None:
+        if best[2] > STRICT and before is not None and before[2] <= STRICT:
+            best = before                # the finer samples found nothing inside: the coarser answer stands
+        if problem.dynamics is None or samples >= POINTS:
             break
-        # Between the samples the exact check found a torque outside its limit: twice the samples, from there.
-        samples, tries = min(POINTS, 2 * samples), [best[0]]
-    h, f, viol, _, status, c = best
-    return Answer(h, f, viol, build, solve, sum(a[3] for a in answers), status, c,
-                  len(answers))
+        if best[2] <= STRICT:
+            if samples >= full or sampled_peak(problem, best[6]) < ACTIVE:
+                break
+            samples = full               # a sampled limit is near: its own samples, so that f is the problem's
+        else:                            # outside between the samples: more of them
+            samples = full if samples < full else min(POINTS, 2 * samples)
+        before, answers = best, []
+    h, f, viol, _, status, c, _ = best
+    return Answer(h, f, viol, build, solve, iterations, status, c, started)
+
+
+def sampled_peak(problem: TimeJerkProblem, g: np.ndarray) -> float:
+    """The largest value over limit among the columns of g of the sampled families (0 if none)."""
+    peak, at = 0.0, 0
+    for family in problem.families:
+        cols = family.columns(problem)
+        k = len(cols.names)
+        if family.sampled and k:
+            lim = np.asarray(cols.limits, float)
+            peak = max(peak, float(((g[at:at + k] + lim) / lim).max()))
+        at += k
+    return peak
+
+
 
 
 def stderr_line(line: str) -> None:
