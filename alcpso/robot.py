@@ -208,6 +208,7 @@ class URDFArm:
         except (ValueError, RuntimeError) as e:
             raise InputError(f"[robot] urdf {self.path}: Pinocchio refused it ({' '.join(str(e).split())})") from None
         self.data = self.model.createData()
+        self._x = None                                    # the configuration ``data`` holds (``_at``)
         ids = [self.model.getJointId(n) for n in names]
         self._iq = [self.model.joints[i].idx_q for i in ids]
         self._iv = [self.model.joints[i].idx_v for i in ids]
@@ -244,21 +245,35 @@ class URDFArm:
         q = np.asarray(q, dtype=float)
         if q.shape[-1:] != (self.joints,):
             raise ValueError(f"expected joint angles with last dimension {self.joints}, got shape {q.shape}")
+        if q.ndim == 1:                      # one configuration: the IK's right-hand side, thousands of times
+            return np.asarray(one(self._config(q)), dtype=float).reshape(shape)
         flat = q.reshape(-1, self.joints)
         out = np.empty((flat.shape[0],) + shape)
         for k, qk in enumerate(flat):        # Pinocchio takes one configuration at a time
             out[k] = one(self._config(qk))
         return out.reshape(q.shape[:-1] + shape)
 
-    def _placements(self, x):
+    def _at(self, x) -> None:
+        """Kinematics and joint Jacobians at configuration x in one Pinocchio pass, skipped when ``data``
+        holds x already: the IK asks for the tip's position, orientation and Jacobians at one q in turn."""
+        if self._x is not None and np.array_equal(self._x, x):
+            return
         pin = self._pin
-        pin.forwardKinematics(self.model, self.data, x)
+        pin.computeJointJacobians(self.model, self.data, x)
         pin.updateFramePlacements(self.model, self.data)
+        self._x = x.copy()
+
+    def _tip_placement(self, x):
+        self._at(x)
+        return self.data.oMf[self._base].actInv(self.data.oMf[self._tip])
+
+    def _placements(self, x):
+        self._at(x)
         base = self.data.oMf[self._base]
         return base, [base.actInv(self.data.oMi[i]) for i in self._joint_ids], base.actInv(self.data.oMf[self._tip])
 
     def forward(self, q) -> np.ndarray:
-        return self._each(q, lambda x: 1000.0 * self._placements(x)[2].translation, (3,))
+        return self._each(q, lambda x: 1000.0 * self._tip_placement(x).translation, (3,))
 
     def joint_positions(self, q) -> np.ndarray:
         def one(x):
@@ -267,7 +282,7 @@ class URDFArm:
         return self._each(q, one, (self.joints + 1, 3))
 
     def orientation(self, q) -> np.ndarray:
-        return self._each(q, lambda x: self._placements(x)[2].rotation, (3, 3))
+        return self._each(q, lambda x: self._tip_placement(x).rotation, (3, 3))
 
     def link_placements(self, q, links) -> np.ndarray:
         """Homogeneous 4 x 4 placements of the named links in the base link's frame (translation in mm),
@@ -282,7 +297,8 @@ class URDFArm:
 
     def _jac6(self, x) -> np.ndarray:
         pin = self._pin
-        J = pin.computeFrameJacobian(self.model, self.data, x, self._tip, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        self._at(x)
+        J = pin.getFrameJacobian(self.model, self.data, self._tip, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
         Rb = self.data.oMf[self._base].rotation.T          # world axes -> base axes
         J = J[:, self._iv]
         return np.vstack([1000.0 * Rb @ J[:3], Rb @ J[3:]])
