@@ -121,7 +121,8 @@ def sample(dynamics, knots, H, end_deg, tangents=None):
 
 
 
-RATE_HZ = 1000.0          # where the samples cannot vouch for an interval, it is sampled at this rate
+REFINE = 4               # where the samples cannot vouch for an interval: first this many times as dense,
+RATE_HZ = 1000.0          # then at this rate
 CHUNK = 200_000           # torque evaluations per batch of that dense sampling
 
 
@@ -131,9 +132,11 @@ def peaks(dynamics, knots, H, tau, end_deg, limit) -> np.ndarray:
     Between samples spaced δ apart, a function exceeds the larger of its two samples by at most
     max|τ''| δ² / 8, and max|τ''| δ² is estimated by the largest second difference of the samples (the
     interval's S samples and the next interval's first, or the resting end): bound = max|τ| + max|Δ²τ| / 8.
-    Where the samples are within ``limit`` (N,) but that bound is not, the interval is sampled again at
-    ``RATE_HZ`` (at least) and bounded the same way, so that a trajectory whose bound is within its limits
-    stays within them at 1 kHz and at any other rate (tests/test_torque_limits.py).
+    Where the samples are within ``limit`` (N,) but that bound is not, in a row whose samples are all
+    within their limits, the interval is sampled again at REFINE times the density, and where that is
+    still not enough at ``RATE_HZ`` (at least), each bounded the same way: a trajectory whose bound is
+    within its limits stays within them at 1 kHz and at any other rate (tests/test_limits.py). A row
+    already outside at a sample keeps the first bound (it is infeasible either way).
     """
     P, n, S, N = tau.shape
     tail = np.broadcast_to(dynamics.static(np.asarray(end_deg, float)), (P, 1, N))
@@ -142,30 +145,36 @@ def peaks(dynamics, knots, H, tau, end_deg, limit) -> np.ndarray:
     sampled = np.abs(ext).max(axis=2)
     bound = sampled + np.abs(np.diff(ext, 2, axis=2)).max(axis=2) / 8.0
     limit = np.asarray(limit, float)
-    unsure = ((sampled <= limit) & (bound > limit)).any(axis=-1)              # (P, n)
-    if unsure.any():
+    inside = (sampled <= limit).all(axis=(1, 2))                              # (P,)
+    unsure = inside[:, None] & ((sampled <= limit) & (bound > limit)).any(axis=-1)   # (P, n)
+    for density in ("refine", "rate"):
+        if not unsure.any():
+            break
         rows, cols = np.nonzero(unsure)
-        bound[rows, cols] = _dense_peaks(dynamics, knots, H, rows, cols)
+        h = H[rows, cols]
+        counts = (np.full(h.shape, REFINE * S) if density == "refine"
+                  else np.maximum(np.ceil(h * RATE_HZ).astype(int), 8)) + 1
+        top, again = _dense_peaks(dynamics, knots, H, rows, cols, counts)
+        bound[rows, cols] = top
+        unsure[:] = False
+        unsure[rows, cols] = ((again <= limit) & (top > limit)).any(axis=-1)
     return bound
 
 
-def _dense_peaks(dynamics, knots, H, rows, cols) -> np.ndarray:
-    """(len(rows), N) the bound of ``peaks`` on the intervals (rows, cols), sampled at RATE_HZ or denser."""
+def _dense_peaks(dynamics, knots, H, rows, cols, counts):
+    """The bound of ``peaks`` and the samples' maximum, (len(rows), N) each, on the intervals (rows, cols),
+    each sampled at ``counts`` points (both ends included)."""
     h = H[rows, cols]
-    counts = np.maximum(np.ceil(h * RATE_HZ).astype(int), 8) + 1              # points, both ends included
     q, M = knots.q, knots.M
     N = q.shape[1]
-    out = np.empty((rows.size, N))
+    top, sampled = np.empty((rows.size, N)), np.empty((rows.size, N))
     order = np.argsort(counts, kind="stable")
     at = 0
     while at < order.size:                                                    # chunks of like sizes
-        K = counts[order[at]]
-        size = max(1, min(order.size - at, CHUNK // K))
+        size = max(1, min(order.size - at, CHUNK // counts[order[at]]))
         pick = order[at:at + size]
-        K = counts[pick].max()
-        r, c = rows[pick], cols[pick]
-        u = np.linspace(0.0, 1.0, K)
-        hq = h[pick][:, None, None]
+        u = np.linspace(0.0, 1.0, counts[pick].max())
+        r, c, hq = rows[pick], cols[pick], h[pick][:, None, None]
         q0, q1 = q[r, :, c][..., None], q[r, :, c + 1][..., None]           # (k, N, 1)
         M0, M1 = M[r, :, c][..., None], M[r, :, c + 1][..., None]
         dM = M1 - M0
@@ -174,6 +183,7 @@ def _dense_peaks(dynamics, knots, H, rows, cols) -> np.ndarray:
         vel = v0 + u * hq * M0 + u * u * hq * dM / 2.0
         acc = M0 + u * dM
         t = dynamics.torques(*(np.moveaxis(x, 1, 2) for x in (pos, vel, acc)))    # (k, K, N)
-        out[pick] = np.abs(t).max(axis=1) + np.abs(np.diff(t, 2, axis=1)).max(axis=1) / 8.0
+        sampled[pick] = np.abs(t).max(axis=1)
+        top[pick] = sampled[pick] + np.abs(np.diff(t, 2, axis=1)).max(axis=1) / 8.0
         at += size
-    return out
+    return top, sampled

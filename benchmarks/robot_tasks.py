@@ -12,7 +12,7 @@ bounded between samples and checked again at 1 kHz where the samples cannot vouc
    acceleration, and torque where the task has it; toppra knows no jerk limit), with f and the ratio.
 3. Dense torque-limited paths: ``ur5_torque`` with n - 1 plan points for each n of --dense, recommended
    beside CasADi + IPOPT written with the same torque samples (``peers.casadi_ipopt``) and dense SLSQP up
-   to --sqp-max intervals; f's gap to the best feasible f of the row.
+   to --sqp-max intervals (the peer up to --casadi-max); f's gap to the best feasible f of the row.
 
 Usage: ``python benchmarks/robot_tasks.py [--out reports/robot_tasks.md] [--reps 3] [--dense 200,1000]``
 """
@@ -97,7 +97,7 @@ def toppra_ms(env, p, reps) -> float:
     return 1e3 * statistics.median(walls)
 
 
-def dense(n: int, kts, sqp_max: int) -> list[dict]:
+def dense(n: int, kts, sqp_max: int, casadi_max: int) -> list[dict]:
     env = problems.task("ur5_torque")
     env = env.with_changes(path=dataclasses.replace(env.path, plan_points=n - 1))
     W = plan_points(env)
@@ -106,7 +106,7 @@ def dense(n: int, kts, sqp_max: int) -> list[dict]:
         p = TimeJerkProblem.from_environment(env, k_t=kt, waypoints=W)
         row = {"n": n, "kt": kt}
         for solver in ("recommended", "casadi", "sqp"):
-            if solver == "sqp" and n > sqp_max:
+            if (solver == "sqp" and n > sqp_max) or (solver == "casadi" and n > casadi_max):
                 continue
             log(f"dense n = {n}, K_T = {kt:g}: {solver}")
             t = time.perf_counter()
@@ -162,10 +162,10 @@ def report(cli_rows, warm_rows, dense_rows, argv) -> str:
         def gap(s, r=r, best=best):
             return r[f"{s}_f"] / best - 1.0 if f"{s}_f" in r else None
 
-        out.append(f"| {r['n']} | {r['kt']:g} | {r['recommended_s']:.2f} | {r['casadi_s']:.2f} | "
-                   f"{r['recommended_s'] / r['casadi_s']:.2f} | {fmt(r.get('sqp_s'), '.2f')} | "
-                   f"{r['recommended_f']:.8g} | {fmt(gap('casadi'), '+.1e')} | {r['casadi_viol']:.1e} | "
-                   f"{fmt(gap('sqp'), '+.1e')} |")
+        ratio = r["recommended_s"] / r["casadi_s"] if "casadi_s" in r else None
+        out.append(f"| {r['n']} | {r['kt']:g} | {r['recommended_s']:.2f} | {fmt(r.get('casadi_s'), '.2f')} | "
+                   f"{fmt(ratio, '.2f')} | {fmt(r.get('sqp_s'), '.2f')} | {r['recommended_f']:.8g} | "
+                   f"{fmt(gap('casadi'), '+.1e')} | {fmt(r.get('casadi_viol'), '.1e')} | {fmt(gap('sqp'), '+.1e')} |")
     return "\n".join(out) + "\n"
 
 
@@ -179,6 +179,8 @@ def main(argv=None) -> int:
     ap.add_argument("--warm-tasks", default=",".join(WARM_TASKS))
     ap.add_argument("--dense", default="200,1000")
     ap.add_argument("--sqp-max", type=int, default=60)
+    ap.add_argument("--casadi-max", type=int, default=200,
+                    help="largest n for the CasADi peer (its SX build of the torque rows grows with n: 9 s at 14)")
     args = ap.parse_args(argv)
     kts = [float(k) for k in args.kts.split(",")]
     cli_rows, warm_rows, dense_rows = [], [], []
@@ -194,7 +196,7 @@ def main(argv=None) -> int:
             log(f"warm: {name} K_T = {kt:g}")
             warm_rows.append(warm(name, kt))
     for n in (int(x) for x in args.dense.split(",") if x):
-        dense_rows += dense(n, kts, args.sqp_max)
+        dense_rows += dense(n, kts, args.sqp_max, args.casadi_max)
     text = report(cli_rows, warm_rows, dense_rows, argv)
     files.write_text(args.out, text)
     print(text)

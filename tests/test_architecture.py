@@ -13,7 +13,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "alcpso"
 
 # Bottom to top; a module belongs to the first layer with a prefix that matches its dotted name.
 LAYERS = (
-    ("base", ("errors", "resources", "files")),
+    ("base", ("errors", "resources", "files", "codegen")),
     ("schema", ("schema",)),
     ("models", ("spline", "trajectory", "robot", "urdf", "dynamics", "paths", "samples")),
     ("task", ("environment", "ik", "accuracy", "limits", "problem", "torques", "paper", "problems")),
