@@ -209,6 +209,7 @@ class URDFArm:
             raise InputError(f"[robot] urdf {self.path}: Pinocchio refused it ({' '.join(str(e).split())})") from None
         self.data = self.model.createData()
         self._x = None                                    # the configuration ``data`` holds (``_at``)
+        self._batch = False                               # inside a batch of configurations (``_each``)
         ids = [self.model.getJointId(n) for n in names]
         self._iq = [self.model.joints[i].idx_q for i in ids]
         self._iv = [self.model.joints[i].idx_v for i in ids]
@@ -247,21 +248,34 @@ class URDFArm:
             raise ValueError(f"expected joint angles with last dimension {self.joints}, got shape {q.shape}")
         if q.ndim == 1:                      # one configuration: the IK's right-hand side, thousands of times
             return np.asarray(one(self._config(q)), dtype=float).reshape(shape)
-        flat = q.reshape(-1, self.joints)
-        out = np.empty((flat.shape[0],) + shape)
-        for k, qk in enumerate(flat):        # Pinocchio takes one configuration at a time
-            out[k] = one(self._config(qk))
+        X = self._configs(q.reshape(-1, self.joints))
+        out = np.empty((X.shape[0],) + shape)
+        self._batch = True                   # every row is new: no comparison with the last one
+        try:
+            for k, x in enumerate(X):        # Pinocchio takes one configuration at a time
+                out[k] = one(x)
+        finally:
+            self._batch, self._x = False, None
         return out.reshape(q.shape[:-1] + shape)
+
+    def _configs(self, flat) -> np.ndarray:
+        """Pinocchio configurations (S, nq) of joint angles (S, N), radians, built on whole arrays."""
+        X = np.tile(self._pin.neutral(self.model), (flat.shape[0], 1))
+        iq, nq = np.asarray(self._iq), np.asarray(self._nq)
+        one = nq == 1
+        X[:, iq[one]] = flat[:, one]
+        X[:, iq[~one]], X[:, iq[~one] + 1] = np.cos(flat[:, ~one]), np.sin(flat[:, ~one])
+        return X
 
     def _at(self, x) -> None:
         """Kinematics and joint Jacobians at configuration x in one Pinocchio pass, skipped when ``data``
         holds x already: the IK asks for the tip's position, orientation and Jacobians at one q in turn."""
-        if self._x is not None and np.array_equal(self._x, x):
+        if not self._batch and self._x is not None and np.array_equal(self._x, x):
             return
         pin = self._pin
         pin.computeJointJacobians(self.model, self.data, x)
         pin.updateFramePlacements(self.model, self.data)
-        self._x = x.copy()
+        self._x = None if self._batch else x.copy()
 
     def _tip_placement(self, x):
         self._at(x)
