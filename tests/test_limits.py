@@ -5,6 +5,7 @@ and the documented Hessian; IPOPT and SLSQP reach the same optimum on the torque
 
 from __future__ import annotations
 
+import shutil
 from dataclasses import replace
 
 import numpy as np
@@ -153,7 +154,8 @@ def test_the_compiled_torque_function_equals_the_virtual_machine(ur5, monkeypatc
     fresh = replace(p).dynamics
     fresh.__dict__.pop("_torque_jacobian", None)
     compiled = dynamic._torque_jacobian(fresh)
-    assert list((tmp_path / "cache").glob("alcpso_torque_jacobian-*.so"))
+    if shutil.which("gcc"):                          # without a compiler both are casadi's virtual machine
+        assert list((tmp_path / "cache").glob("alcpso_torque_jacobian-*.so"))
     fresh.__dict__.pop("_torque_jacobian", None)
     monkeypatch.setenv("ALCPSO_COMPILE", "0")
     vm = dynamic._torque_jacobian(fresh)
