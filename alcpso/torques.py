@@ -1,10 +1,12 @@
-"""The torque family of the time-jerk problem: joint torques sampled on every interval of the spline,
-their peaks, the energy integral of their squares, and exact derivatives of all of them in h.
+"""The torque samples of the time-jerk problem (the family itself is ``limits.dynamic.Torque``): joint
+torques sampled on every interval of the spline, the energy integral of their squares, exact derivatives
+of both in h, and a bound on the torque between the samples.
 
-Torque is not piecewise polynomial (it is RNEA of the spline's q, q̇, q̈), so its bound is checked at
-``POINTS`` points per interval (s = h k / POINTS, k = 0 .. POINTS - 1; the next interval's first point
-is this one's end, and the spline is C² there), each bound tightened by ``MARGIN``: a 1 kHz sampling of
-the solved trajectory then stays within the limit (tests/test_torque_limits.py checks it densely).
+Torque is not piecewise polynomial (it is RNEA of the spline's q, q̇, q̈), so the solvers' rows hold it
+at ``points(n)`` points per interval (s = h k / S, k = 0 .. S - 1; the next interval's first point is
+this one's end), each tightened by ``MARGIN``; the check (``peaks``) bounds it in between, sampling
+again where the samples cannot vouch (tests/test_torque_limits.py and tests/test_limits.py sample the
+answers at 1 kHz).
 """
 
 from __future__ import annotations

@@ -1,9 +1,10 @@
 """The families that need the arm's dynamics: joint torque limits and the energy term of the objective.
 
 Torque is not piecewise polynomial (it is RNEA of the spline's q, q̇, q̈), so it is sampled: at
-``torques.POINTS`` points per interval for the smooth rows (and up to that for the NLP rows), each held to
-``MARGIN`` times its limit; the check of ``evaluate`` bounds the torque between the samples and samples
-again at 1 kHz every interval whose samples cannot vouch for it (``torques.peaks``).
+``torques.points(n)`` points per interval for the smooth rows and the NLP rows (which screen at fewer
+first), each held to ``MARGIN`` times its limit; the check of ``evaluate`` bounds the torque between the
+samples and samples again, denser and then at 1 kHz, every interval whose samples cannot vouch for it
+(``torques.peaks``).
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ class Torque(Family):
 
     def check(self, batch: Batch) -> np.ndarray:
         """The bound of ``torques.peaks`` on every interval, less the limit: where the samples alone cannot
-        vouch for an interval it is sampled again at 1 kHz, so that "feasible" holds at 1 kHz."""
+        vouch for an interval it is sampled again (at last at 1 kHz), so that "feasible" holds at 1 kHz."""
         from ..torques import peaks
 
         p = batch.problem
