@@ -176,15 +176,11 @@ def _dense_peaks(dynamics, knots, H, rows, cols, counts):
         size = max(1, min(order.size - at, CHUNK // counts[order[at]]))
         pick = order[at:at + size]
         u = np.linspace(0.0, 1.0, counts[pick].max())
-        r, c, hq = rows[pick], cols[pick], h[pick][:, None, None]
-        q0, q1 = q[r, :, c][..., None], q[r, :, c + 1][..., None]           # (k, N, 1)
-        M0, M1 = M[r, :, c][..., None], M[r, :, c + 1][..., None]
-        dM = M1 - M0
-        v0 = (q1 - q0) / hq - hq * (2.0 * M0 + M1) / 6.0
-        pos = q0 + u * hq * v0 + hq * hq * (u * u / 2.0 * M0 + u ** 3 / 6.0 * dM)
-        vel = v0 + u * hq * M0 + u * u * hq * dM / 2.0
-        acc = M0 + u * dM
-        t = dynamics.torques(*(np.moveaxis(x, 1, 2) for x in (pos, vel, acc)))    # (k, K, N)
+        r, c = rows[pick], cols[pick]
+        ends = np.stack([c, c + 1], axis=-1)[:, None, :]                    # (k, 1, 2): the two knots
+        pos, vel, acc = _spline_samples(np.take_along_axis(q[r], ends, axis=2), np.take_along_axis(M[r], ends, axis=2),
+                                        h[pick][:, None], u)                # (k, N, 1, K)
+        t = dynamics.torques(*(np.moveaxis(x[:, :, 0], 1, 2) for x in (pos, vel, acc)))    # (k, K, N)
         sampled[pick] = np.abs(t).max(axis=1)
         top[pick] = sampled[pick] + np.abs(np.diff(t, 2, axis=1)).max(axis=1) / 8.0
         at += size
