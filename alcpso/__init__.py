@@ -3,11 +3,11 @@
 Data flows one way: environment -> robot & path -> plan points -> problem -> solver -> trajectory.
 """
 
-from .environment import load
-from .errors import AlcpsoError, InputError, NotebookFailed
-from .problem import Evaluation, TimeJerkProblem
+from .base.errors import AlcpsoError, InputError, NotebookFailed
+from .models.trajectory import Trajectory
 from .schema import Environment
-from .trajectory import Trajectory
+from .task.environment import load
+from .task.problem import Evaluation, TimeJerkProblem
 
 __version__ = "0.1.0"
 

@@ -32,10 +32,11 @@ import numpy as np
 from common import log
 from threadpoolctl import threadpool_limits
 
-from alcpso import files, problems, resources
-from alcpso.problem import TimeJerkProblem
+from alcpso.base import outputs, resources
 from alcpso.solvers.space import FeasibleSampler, uniform_on_simplex
 from alcpso.solvers.sqp import run_starts
+from alcpso.task import problems
+from alcpso.task.problem import TimeJerkProblem
 
 K_T = (1.0, 0.5, 0.0)
 # A best-known point must satisfy the constraints to rounding, not only to the feasibility tolerance
@@ -116,7 +117,7 @@ def main(argv=None) -> int:
         for k_t in K_T:
             if (name, k_t) in rows:
                 w.writerow({k: rows[(name, k_t)][k] for k in FIELDS})
-    files.write_text(target, out.getvalue())
+    outputs.write_text(target, out.getvalue())
     return 0
 
 

@@ -10,7 +10,7 @@ import numpy as np
 from scipy.optimize import minimize
 from threadpoolctl import threadpool_limits
 
-from alcpso import spline
+from alcpso.models import spline
 from alcpso.solvers.result import FEASIBILITY_TOL
 from alcpso.solvers.space import box, uniform_on_simplex
 

@@ -40,9 +40,9 @@ import numpy as np
 from common import log
 
 from alcpso import peers
-from alcpso.problem import TimeJerkProblem
 from alcpso.schema import Environment
 from alcpso.solvers import FEASIBILITY_TOL, solve
+from alcpso.task.problem import TimeJerkProblem
 
 PENALTY, PSO_OPTIONS, PARTICLES = peers.PENALTY, peers.PSO_OPTIONS, peers.PARTICLES
 

@@ -23,8 +23,9 @@ import tomllib
 import numpy as np
 from common import log
 
-from alcpso import environment, report, schema, study
-from alcpso.errors import InputError
+from alcpso import report, schema, study
+from alcpso.base.errors import InputError
+from alcpso.task import environment
 
 
 def other_raw() -> dict:

@@ -32,10 +32,12 @@ from pathlib import Path
 import numpy as np
 from common import load_average, log, machine
 
-from alcpso import files, peers, problems
-from alcpso.ik import plan_points
-from alcpso.problem import TimeJerkProblem
+from alcpso import peers
+from alcpso.base import outputs
 from alcpso.solvers import solve
+from alcpso.task import problems
+from alcpso.task.problem import TimeJerkProblem
+from alcpso.task.waypoints import plan_points
 
 ROOT = Path(__file__).resolve().parents[1]
 STRICT = 1e-7
@@ -82,7 +84,7 @@ def warm(name: str, kt: float, reps: int = 5) -> dict:
 
 
 def toppra_ms(env, p, reps) -> float:
-    from alcpso import controllers
+    from alcpso.peers import controllers
 
     if not controllers.available()["toppra"]:
         return float("nan")
@@ -198,7 +200,7 @@ def main(argv=None) -> int:
     for n in (int(x) for x in args.dense.split(",") if x):
         dense_rows += dense(n, kts, args.sqp_max, args.casadi_max)
     text = report(cli_rows, warm_rows, dense_rows, argv)
-    files.write_text(args.out, text)
+    outputs.write_text(args.out, text)
     print(text)
     return 0
 

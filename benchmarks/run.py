@@ -28,10 +28,10 @@ import table2
 import throughput
 from common import fmt_g, fmt_s, load_average, log, machine, set_blas_threads, table
 
-from alcpso.environment import load
-from alcpso.files import write_text
-from alcpso.problem import TimeJerkProblem
+from alcpso.base.outputs import write_text
 from alcpso.solvers.result import gap_percent
+from alcpso.task.environment import load
+from alcpso.task.problem import TimeJerkProblem
 
 ROOT = Path(__file__).resolve().parent.parent
 GOAL_RATE = 1_000_000          # particle-evaluations per second at P = 400
@@ -135,7 +135,7 @@ def section_table2(rows, refs: dict, repeats: int, seed: int) -> tuple[str, floa
     out.append(f"Every weighting feasible and at or below the paper's objective: "
                f"{'yes' if not worse else 'no: K_T = ' + ', '.join(f'{r.k_t:g}' for r in worse)}. "
                "Best-known: multi-start SLSQP with the environment's start count (section 2 says how). "
-               "Paper values from `alcpso.paper.table(2)` (data/paper/table2.csv)"
+               "Paper values from `alcpso.task.paper.table(2)` (data/paper/table2.csv)"
                + (f"; **{paper_note}**." if paper_note else ", the same as the printed table."))
     ok = total < table2.GOAL_TOTAL_S
     out.append("")

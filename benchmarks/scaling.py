@@ -2,7 +2,7 @@
 
 Writes reports/scaling.md (or --out) and its rows as CSV beside it (``scaling.csv``, what notebook
 14_scaling draws). Tasks: the paper's circle (``data/problems/circle_49.toml``) with n - 1 plan points
-from the inverse kinematics, and a random 6-joint task ``alcpso.problems.random_task(6, n - 1, seed=1)``,
+from the inverse kinematics, and a random 6-joint task ``alcpso.task.problems.random_task(6, n - 1, seed=1)``,
 for each n of --sizes and each K_T of --kts. Solvers, in one run:
 
 - ``recommended``: ``alcpso solve`` without a method (SLSQP below ``large_intervals``, else IPOPT on
@@ -34,9 +34,11 @@ import numpy as np
 from common import load_average, log, machine
 
 import alcpso
-from alcpso import files, peers, problems
-from alcpso.problem import TimeJerkProblem
+from alcpso import peers
+from alcpso.base import outputs
 from alcpso.solvers import solve
+from alcpso.task import problems
+from alcpso.task.problem import TimeJerkProblem
 
 ROOT = Path(__file__).resolve().parents[1]
 CIRCLE = ROOT / "data" / "problems" / "circle_49.toml"
@@ -112,12 +114,12 @@ def main(argv=None) -> int:
                     r["gap"] = r["objective"] / best - 1.0
                 rows.extend(got)
     text = report(rows, skipped, sizes, kts, argv if argv is not None else sys.argv[1:])
-    files.write_text(args.out, text)
+    outputs.write_text(args.out, text)
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=list(rows[0]))
     w.writeheader()
     w.writerows(rows)
-    files.write_text(str(Path(args.out).with_suffix(".csv")), buf.getvalue())
+    outputs.write_text(str(Path(args.out).with_suffix(".csv")), buf.getvalue())
     log(f"wrote {args.out}")
     return 0
 

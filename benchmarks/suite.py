@@ -27,11 +27,12 @@ import fd_baseline
 import numpy as np
 from common import log
 
-from alcpso import files, problems
-from alcpso.problem import TimeJerkProblem
+from alcpso.base import outputs
 from alcpso.solvers import solve
 from alcpso.solvers.recommended import polish_count
 from alcpso.solvers.result import FEASIBILITY_TOL, gap_percent
+from alcpso.task import problems
+from alcpso.task.problem import TimeJerkProblem
 
 K_T = (1.0, 0.5, 0.0)
 WALL_TARGET = {"paper": 0.5, "circle_49": 2.0}
@@ -203,7 +204,7 @@ def main(argv=None) -> int:
     al = alcpso_rows(names, args.alcpso_seeds) if args.alcpso_seeds > 0 else []
     ms = [] if args.skip_multistart else multistart_rows(names, args.ms_starts, seed=2017)
     text = render(rec, ms, al, argv, started, time.perf_counter() - t0)
-    files.write_text(args.out, text + "\n")
+    outputs.write_text(args.out, text + "\n")
     print(text)
     return 0
 

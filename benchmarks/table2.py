@@ -1,6 +1,6 @@
 """The paper's Table 2 re-run: ALCPSO with the paper's settings, one seed, the five weightings.
 
-The paper's figures come from the package's copy (``alcpso.paper.table(2)``, data/paper/table2.csv);
+The paper's figures come from the package's copy (``alcpso.task.paper.table(2)``, data/paper/table2.csv);
 the values printed in the paper are also written out here, and ``paper_table`` says if the two
 disagree, so a slip in either shows up in the report instead of silently moving a ratio.
 """
@@ -13,9 +13,9 @@ import time
 
 from common import log
 
-from alcpso.problem import TimeJerkProblem
 from alcpso.schema import Environment
 from alcpso.solvers import solve
+from alcpso.task.problem import TimeJerkProblem
 
 # Lu et al. 2017, Table 2 (ALCPSO, alpha = 100): K_T -> (min f(h), sum h_i, jerk integral, Time (sec)).
 # The times are MATLAB's, on a machine the paper does not describe.
@@ -33,12 +33,12 @@ GOAL_TOTAL_S = 1.0
 def paper_table() -> tuple[dict, str]:
     """K_T -> (f, sum h, jerk integral, time) from the package's data, and a note ('' if all agree)."""
     try:
-        from alcpso.paper import table
+        from alcpso.task.paper import table
         df = table(2)
         data = {k: tuple(float(df.loc[row, f"kt_{k:g}"]) for row in ("objective", "sum_h", "jerk_integral", "time_s"))
                 for k in PAPER}
     except Exception as exc:  # noqa: BLE001 - the printed values below still make a report
-        return dict(PAPER), (f"alcpso.paper.table(2) unavailable ({type(exc).__name__}: {exc}); "
+        return dict(PAPER), (f"alcpso.task.paper.table(2) unavailable ({type(exc).__name__}: {exc}); "
                              "used the values in benchmarks/table2.py")
     bad = [k for k in PAPER if any(abs(a - b) > 1e-9 * max(1.0, abs(b)) for a, b in zip(data[k], PAPER[k]))]
     note = (f"data/paper/table2.csv and the values in benchmarks/table2.py disagree for K_T = "

@@ -24,9 +24,9 @@ import numpy as np
 from common import best_of, log
 from scipy.interpolate import CubicSpline
 
-from alcpso import spline
-from alcpso.problem import TimeJerkProblem
+from alcpso.models import spline
 from alcpso.solvers.space import uniform_on_simplex
+from alcpso.task.problem import TimeJerkProblem
 
 
 def loop_cubicspline(problem: TimeJerkProblem, H: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

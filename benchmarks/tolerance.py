@@ -9,7 +9,7 @@ Per task and tolerance D:
 - the same refinement in-process, checked by an independent forward kinematics at 1 kHz: the solved
   spline rebuilt by scipy from its knots (clamped), the tip by DH / planar formulas written here (the
   UR5 by Pinocchio called directly), the distance to the curve in closed form;
-- equally spaced plan points: the uniform loop of ``alcpso.tolerance`` (the count grows by at least
+- equally spaced plan points: the uniform loop of ``alcpso.solvers.tolerance`` (the count grows by at least
   1.25 a round) gives the first count that meets D, then ``--bisect`` halvings between the last count
   that failed and it give the fewest (to that bracket).
 """
@@ -30,7 +30,9 @@ import numpy as np
 from common import load_average, log, machine, table
 from scipy.interpolate import CubicSpline
 
-from alcpso import environment, files, tolerance
+from alcpso.base import outputs
+from alcpso.solvers import tolerance
+from alcpso.task import environment
 
 ROOT = Path(__file__).resolve().parents[1]
 P = ROOT / "data" / "problems"
@@ -116,7 +118,7 @@ def independent_max_mm(env, r) -> float:
         rel = np.hstack([rel, np.zeros((t.size, 1))]) if rel.shape[1] == 2 else rel
         ax = rel @ n
         return float(np.hypot(np.linalg.norm(rel - ax[:, None] * n, axis=1) - path.radius_mm, ax).max())
-    from alcpso import paths  # a polyline's blends: the pieces' closed-form distance of alcpso.paths
+    from alcpso.models import paths  # a polyline's blends: the pieces' closed-form distance of alcpso.models.paths
 
     return float(paths.from_environment(path).distance(tip).max())
 
@@ -217,7 +219,7 @@ def main(argv=None) -> int:
         f"Machine: {m['cpu']}; {m['os']}; Python {m['python']}; numpy {m['numpy']}; load {load_average()}.",
         "",
     ])
-    files.write_text(args.out, report)
+    outputs.write_text(args.out, report)
     print(report)
     return 0
 

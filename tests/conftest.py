@@ -5,8 +5,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from alcpso import environment
-from alcpso.problem import TimeJerkProblem
+from alcpso.task import environment
+from alcpso.task.problem import TimeJerkProblem
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -16,7 +16,9 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from alcpso import load, paper, problems, reproduce, resources
+from alcpso import load, reproduce
+from alcpso.base import resources
+from alcpso.task import paper, problems
 
 pytestmark = pytest.mark.slow  # the notebooks on tasks other than the paper's
 

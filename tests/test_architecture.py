@@ -11,17 +11,18 @@ import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "alcpso"
 
-# Bottom to top; a module belongs to the first layer with a prefix that matches its dotted name.
+# Bottom to top: the folders of each layer. A module's layer is the layer of its top folder under alcpso/.
 LAYERS = (
-    ("base", ("errors", "resources", "files", "codegen")),
+    ("base", ("base",)),
     ("schema", ("schema",)),
-    ("models", ("spline", "trajectory", "robot", "urdf", "dynamics", "paths", "samples")),
-    ("task", ("environment", "ik", "accuracy", "limits", "problem", "torques", "paper", "problems")),
+    ("models", ("models",)),
+    ("task", ("task",)),
     ("solvers", ("solvers",)),
-    ("services", ("pareto", "study", "controllers", "peers", "recording", "rerun_private", "report",
-                  "simulation", "tolerance")),
+    ("services", ("study", "pareto", "report", "recording", "peers")),
     ("interface", ("cli", "reproduce")),
 )
+LOOSE = ("", "__main__")    # alcpso/__init__.py and python -m alcpso: the public face, in the interface layer
+MAX_LINES = 400
 
 
 def module_name(path: Path) -> str:
@@ -30,12 +31,14 @@ def module_name(path: Path) -> str:
 
 
 def layer_of(name: str) -> int:
-    if name in ("", "__main__"):
-        return len(LAYERS) - 1                # alcpso/__init__.py and python -m alcpso: the public face
-    for rank, (_, prefixes) in enumerate(LAYERS):
-        if any(name == p or name.startswith(p + ".") for p in prefixes):
+    if name in LOOSE:
+        return len(LAYERS) - 1
+    folder = name.split(".")[0]
+    for rank, (_, folders) in enumerate(LAYERS):
+        if folder in folders:
             return rank
-    raise AssertionError(f"alcpso.{name} is in no layer of tests/test_architecture.py (and docs/architecture.md)")
+    raise AssertionError(f"alcpso.{name} is in no layer's folder of tests/test_architecture.py "
+                         "(and docs/architecture.md)")
 
 
 def modules() -> dict[str, Path]:
@@ -101,3 +104,16 @@ def test_no_import_cycles():
     for n in sorted(graph):
         if n not in state:
             visit(n)
+
+
+def test_every_module_sits_in_a_layer_folder():
+    loose = [n for n in modules() if "." not in n and n not in LOOSE and not modules()[n].name == "__init__.py"]
+    assert not loose, f"modules at alcpso/'s top, in no layer's folder: {loose}"
+    for name in modules():
+        layer_of(name)
+
+
+@pytest.mark.parametrize("name", sorted(modules()))
+def test_modules_stay_short(name):
+    lines = len(modules()[name].read_text(encoding="utf-8").splitlines())
+    assert lines <= MAX_LINES, f"alcpso.{name} has {lines} lines (at most {MAX_LINES}): split it by job"

@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 import alcpso
-import alcpso.ik
+import alcpso.task.ik
 from alcpso import cli
-from alcpso.errors import InputError
+from alcpso.base.errors import InputError
 from alcpso.solvers import solve
 from tests.test_environment import MINIMAL, write
 
@@ -209,8 +209,8 @@ def test_overrides_are_validated_like_the_file():
 ])
 def test_an_ik_that_cannot_work_says_why(capsys, tmp_path, monkeypatch, old, new, needle):
     # a loaded machine can make the failing integration last past the first progress line: not what is tested here
-    monkeypatch.setattr(alcpso.ik, "_PROGRESS_AFTER_S", math.inf)
-    text = alcpso.resources.default_environment().read_text(encoding="utf-8")
+    monkeypatch.setattr(alcpso.task.ik, "_PROGRESS_AFTER_S", math.inf)
+    text = alcpso.base.resources.default_environment().read_text(encoding="utf-8")
     assert old in text
     f = tmp_path / "env.toml"
     f.write_text(text.replace(old, new, 1))

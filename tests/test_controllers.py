@@ -22,12 +22,12 @@ import sys
 import numpy as np
 import pytest
 
-from alcpso import controllers
-from alcpso.errors import InputError
-from alcpso.ik import plan_points
-from alcpso.samples import KINDS, check_samples, check_trajectory
+from alcpso.base.errors import InputError
+from alcpso.models.samples import KINDS, check_samples, check_trajectory
+from alcpso.peers import controllers
 from alcpso.schema import Limits
 from alcpso.solvers import FEASIBILITY_TOL
+from alcpso.task.waypoints import plan_points
 
 ruckig = pytest.importorskip("ruckig")
 toppra = pytest.importorskip("toppra")
@@ -233,8 +233,9 @@ def test_solve_csv_at_1khz_no_sample_exceeds_a_limit(cli, tmp_path, env, method,
 
 
 def test_comparison_table_and_a_joint_space_task(env, tmp_path):
-    from alcpso import TimeJerkProblem, environment
+    from alcpso import TimeJerkProblem
     from alcpso.report import controller
+    from alcpso.task import environment
 
     p = TimeJerkProblem.from_environment(env)
     ours = p.trajectory(p.uniform_start())
@@ -279,9 +280,9 @@ def test_toppra_with_torque_limits_1khz_samples_within_them():
     stay within the limits up to toppra's own discretisation (it holds them at its gridpoints only;
     measured: 1.0004 at a grid of 1000, 1.004 at 100), and the limits cost time."""
     pytest.importorskip("pinocchio")
-    from alcpso import problems
-    from alcpso.dynamics import along
-    from alcpso.problem import TimeJerkProblem
+    from alcpso.models.dynamics import along
+    from alcpso.task import problems
+    from alcpso.task.problem import TimeJerkProblem
 
     env = problems.task("ur5_torque")
     p = TimeJerkProblem.from_environment(env, k_t=1.0)

@@ -5,8 +5,8 @@ import textwrap
 import numpy as np
 import pytest
 
-from alcpso import environment
-from alcpso.errors import InputError
+from alcpso.base.errors import InputError
+from alcpso.task import environment
 
 MINIMAL = """
 [waypoints]

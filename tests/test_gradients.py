@@ -6,10 +6,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from alcpso import environment, problems, spline
-from alcpso.ik import plan_points
-from alcpso.problem import TimeJerkProblem
+from alcpso.models import spline
 from alcpso.solvers.sqp import sqp
+from alcpso.task import environment, problems
+from alcpso.task.problem import TimeJerkProblem
+from alcpso.task.waypoints import plan_points
 
 TASKS = {
     "paper": lambda: environment.load(),

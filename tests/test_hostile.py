@@ -20,8 +20,10 @@ from pathlib import Path
 
 import pytest
 
-from alcpso import cli, environment, files, reproduce
-from alcpso.errors import InputError
+from alcpso import cli, reproduce
+from alcpso.base import folders, inputs, outputs
+from alcpso.base.errors import InputError
+from alcpso.task import environment
 from tests.test_robots import LIMITS, write_env
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -57,7 +59,7 @@ def holder(tmp_path):
 
     def hold(folder: Path):
         folder.mkdir(parents=True, exist_ok=True)
-        code = ("import sys, time; from alcpso.files import folder_lock\n"
+        code = ("import sys, time; from alcpso.base.folders import folder_lock\n"
                 f"with folder_lock({str(folder)!r}):\n    print('held', flush=True); time.sleep(120)\n")
         p = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, stdout=subprocess.PIPE, text=True)
         procs.append(p)
@@ -108,11 +110,11 @@ def test_reproduce_merges_the_manifest_it_finds_at_the_end(tmp_path):
     out, staging = tmp_path / "out", tmp_path / "out" / ".staging-x"
     (out / "notebooks").mkdir(parents=True)
     (out / "notebooks" / "01.ipynb").write_text("{}")               # written by another run meanwhile
-    (out / reproduce.MANIFEST).write_text(json.dumps({"files": ["notebooks/01.ipynb"], "failed": []}))
+    (out / reproduce.staging.MANIFEST).write_text(json.dumps({"files": ["notebooks/01.ipynb"], "failed": []}))
     (staging / "notebooks").mkdir(parents=True)
     (staging / "notebooks" / "02.ipynb").write_text("{}")
-    reproduce._swap(staging, out, {"files": [], "failed": []})       # this run read an empty manifest
-    listed = json.loads((out / reproduce.MANIFEST).read_text())["files"]
+    reproduce.staging._swap(staging, out, {"files": [], "failed": []})       # this run read an empty manifest
+    listed = json.loads((out / reproduce.staging.MANIFEST).read_text())["files"]
     assert sorted(listed) == ["notebooks/01.ipynb", "notebooks/02.ipynb"]
 
 
@@ -228,7 +230,7 @@ def test_a_urdf_that_is_not_a_tree_is_one_line(case, tmp_path):
 
 def test_a_well_formed_urdf_chain_still_loads(tmp_path):
     pytest.importorskip("pinocchio")
-    from alcpso import robot
+    from alcpso.models import robot
 
     urdf(tmp_path, CHAIN)
     arm = robot.URDFArm(tmp_path / "arm.urdf", "base", "tool")
@@ -269,7 +271,7 @@ def test_env_dev_zero_and_a_fifo_are_refused_not_read(tmp_path):
 def test_an_env_file_over_the_cap_is_refused(tmp_path, capsys):
     big = tmp_path / "big.toml"
     with open(big, "wb") as f:
-        f.truncate(files.MAX_INPUT_BYTES + 1)
+        f.truncate(inputs.MAX_INPUT_BYTES + 1)
     one_line(*run(capsys, "evaluate", "--env", big, "--h", "1")[::2], "more than the 16777216 bytes")
 
 
@@ -379,11 +381,11 @@ def test_a_dangling_symlink_output_makes_no_folders(tmp_path):
     link = tmp_path / "out.rrd"
     link.symlink_to(tmp_path / "nowhere" / "deeper" / "out.rrd")
     with pytest.raises(InputError, match="--rrd .*is a symlink to .*whose folder does not exist"):
-        files.target(link, "--rrd")
+        outputs.target(link, "--rrd")
     assert not (tmp_path / "nowhere").exists()
     ok = tmp_path / "ok.csv"                       # a dangling link into an existing folder: written through
     ok.symlink_to(tmp_path / "made.csv")
-    files.write_text(files.target(ok, "--csv"), "x\n")
+    outputs.write_text(outputs.target(ok, "--csv"), "x\n")
     assert ok.is_symlink() and (tmp_path / "made.csv").read_text() == "x\n"
 
 
@@ -420,7 +422,7 @@ def test_a_full_device_names_the_option(capsys):
     if not os.path.exists("/dev/full"):
         pytest.skip("no /dev/full")
     with pytest.raises(InputError, match="--csv /dev/full: cannot be written"):
-        with files.atomic_path(files.target("/dev/full", "--csv")) as tmp:
+        with outputs.atomic_path(outputs.target("/dev/full", "--csv")) as tmp:
             tmp.write_text("x" * 100)
     for option in ("--csv", "--rrd"):
         one_line(*run(capsys, "solve", "--method", "sqp", "--kt", "1", option, "/dev/full")[::2],
@@ -452,15 +454,15 @@ def test_docs_robots_does_not_call_sqp_multistart():
 
 
 def test_the_folder_lock_is_exclusive_removed_at_the_end_and_taken_over_when_stale(tmp_path):
-    with files.folder_lock(tmp_path):
+    with folders.folder_lock(tmp_path):
         with pytest.raises(InputError, match="another alcpso run is writing into this folder"):
-            with files.folder_lock(tmp_path):
+            with folders.folder_lock(tmp_path):
                 pass
-    assert not (tmp_path / files.LOCK).exists()
-    (tmp_path / files.LOCK).write_text("")          # left by a run that was killed outright
-    with files.folder_lock(tmp_path):
+    assert not (tmp_path / folders.LOCK).exists()
+    (tmp_path / folders.LOCK).write_text("")          # left by a run that was killed outright
+    with folders.folder_lock(tmp_path):
         pass
-    (tmp_path / files.LOCK).symlink_to(tmp_path / "elsewhere")
+    (tmp_path / folders.LOCK).symlink_to(tmp_path / "elsewhere")
     with pytest.raises(InputError, match="is not a plain file"):
-        with files.folder_lock(tmp_path):
+        with folders.folder_lock(tmp_path):
             pass

@@ -8,10 +8,11 @@ import numpy as np
 import pytest
 from scipy import sparse
 
-from alcpso import problems
-from alcpso.errors import InputError
-from alcpso.problem import TimeJerkProblem
+from alcpso.base import memory
+from alcpso.base.errors import InputError
 from alcpso.solvers import largescale, solve
+from alcpso.task import problems
+from alcpso.task.problem import TimeJerkProblem
 
 pytest.importorskip("casadi")
 
@@ -72,13 +73,15 @@ def test_an_answer_outside_the_limits_falls_back_to_slsqp(monkeypatch):
 
 
 def test_a_task_too_big_for_memory_is_refused_before_any_work(monkeypatch):
-    with pytest.raises(InputError, match=r"100000 intervals x 6 joints\) needs about 18.2 GB"):
-        largescale.check_memory(100_000, 6, available_bytes=8e9)
-    largescale.check_memory(100, 6, available_bytes=8e9)
-    monkeypatch.setattr(largescale, "available_memory", lambda: 1e6)
+    monkeypatch.setattr(memory, "available_memory", lambda: 8 * 2**30)
+    with pytest.raises(InputError, match=r"100000 intervals x 6 joints\) on the large-scale solver would need "
+                                         r"about 17 GiB of memory, more than the 4 GiB at hand"):
+        largescale.check_memory(100_000, 6)
+    largescale.check_memory(100, 6)
+    monkeypatch.setattr(memory, "available_memory", lambda: 10**6)
     monkeypatch.setattr(largescale, "Nlp", None)            # any work would fail differently
     p = TimeJerkProblem.from_environment(problems.task("paper"), k_t=1.0)
-    with pytest.raises(InputError, match="needs about"):
+    with pytest.raises(InputError, match="would need about"):
         largescale.run(p)
 
 

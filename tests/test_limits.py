@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 from scipy import sparse
 
-from alcpso import limits, problems
-from alcpso.problem import TimeJerkProblem
+from alcpso.task import limits, problems
+from alcpso.task.problem import TimeJerkProblem
 
 
 def test_g_is_the_families_columns_in_order(paper_problem):
@@ -33,8 +33,8 @@ def test_g_is_the_families_columns_in_order(paper_problem):
 pin = pytest.importorskip("pinocchio")
 ca = pytest.importorskip("casadi")
 
-from alcpso.limits import dynamic  # noqa: E402
 from alcpso.solvers import largescale, solve  # noqa: E402
+from alcpso.task.limits import dynamic  # noqa: E402
 
 
 @pytest.fixture(scope="module")

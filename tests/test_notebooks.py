@@ -20,10 +20,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from alcpso import TimeJerkProblem, cli, load, paper, report, reproduce, study
-from alcpso.ik import solve_ik
-from alcpso.paths import CirclePath
-from alcpso.robot import PlanarArm
+from alcpso import TimeJerkProblem, cli, load, report, reproduce, study
+from alcpso.models.paths import CirclePath
+from alcpso.models.robot import PlanarArm
+from alcpso.task import paper
+from alcpso.task.ik import solve_ik
 
 pytestmark = pytest.mark.slow  # every notebook through papermill
 
@@ -45,7 +46,7 @@ def snapshot(folder: Path) -> dict[str, str]:
     """Every file under folder (relative path -> sha256), the failed/ folder and the manifest left out."""
     return {str(p.relative_to(folder)): hashlib.sha256(p.read_bytes()).hexdigest()
             for p in sorted(folder.rglob("*")) if p.is_file()
-            and p.relative_to(folder).parts[0] not in ("failed", reproduce.MANIFEST)}
+            and p.relative_to(folder).parts[0] not in ("failed", reproduce.staging.MANIFEST)}
 
 
 @pytest.fixture(scope="module")
@@ -250,8 +251,8 @@ def test_controller_side_files(small_run):
     rest-to-rest motions, every row's ratios from its own samples; the 1 kHz file read back within limits."""
     pytest.importorskip("ruckig")
     pytest.importorskip("toppra")
-    from alcpso import controllers
-    from alcpso.samples import check_samples, read_csv
+    from alcpso.models.samples import check_samples, read_csv
+    from alcpso.peers import controllers
 
     out, _ = small_run
     t = pd.read_csv(out / "tables" / "controller.csv", index_col=0)
@@ -362,8 +363,8 @@ def test_import_stays_light():
 def test_benchmark_suite_runs_best_known_and_success(small_run):
     """08 at its tiny size: every run's numbers follow from its h on its own task; the best-known f is
     at or below every feasible run; the success table counts what it says; the figures exist."""
-    from alcpso import problems
     from alcpso.report import suite
+    from alcpso.task import problems
 
     out, _ = small_run
     runs = pd.read_csv(out / "tables" / "suite_runs.csv", index_col=0, keep_default_na=False,
@@ -391,10 +392,10 @@ def test_benchmark_suite_runs_best_known_and_success(small_run):
 
 def test_path_accuracy_tables_and_figures(small_run):
     """09: one row per plan-point count for the paper's circle and the spatial task; the worst deviation
-    at the fewest points is the one `alcpso.accuracy` gives for the same count, recomputed here."""
-    from alcpso import accuracy
+    at the fewest points is the one `alcpso.task.accuracy` gives for the same count, recomputed here."""
     from alcpso.report import accuracy as report_accuracy
     from alcpso.solvers import solve
+    from alcpso.task import accuracy
 
     out, _ = small_run
     for name in ("paper_circle", "puma560_circle"):

@@ -16,10 +16,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from alcpso import TimeJerkProblem, cli, environment, load, pareto
-from alcpso.errors import InputError
+from alcpso import TimeJerkProblem, cli, load, pareto
+from alcpso.base.errors import InputError
 from alcpso.solvers import solve
 from alcpso.solvers.space import scale_range
+from alcpso.task import environment
 
 SMALL = {"waypoints": {"joints_deg": [[0.0, 40.0], [10.0, -20.0]]},
          "limits": {"velocity_deg_s": [4.0, 3.0], "acceleration_deg_s2": [2.0, 2.5], "jerk_deg_s3": [3.0, 2.0],

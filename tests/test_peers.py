@@ -11,8 +11,8 @@ import pandas as pd
 import pytest
 
 from alcpso import load, peers, study
-from alcpso.problem import TimeJerkProblem
 from alcpso.report import suite
+from alcpso.task.problem import TimeJerkProblem
 
 ENV = load()
 PROBLEM = TimeJerkProblem.from_environment(ENV, k_t=1.0)

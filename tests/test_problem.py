@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from alcpso.errors import InputError
-from alcpso.problem import BLOCK_ELEMENTS, TimeJerkProblem
+from alcpso.base.errors import InputError
 from alcpso.schema import Limits
+from alcpso.task.problem import BLOCK_ELEMENTS, TimeJerkProblem
 
 
 def test_uniform_start_is_the_papers_initial_column(paper_problem):

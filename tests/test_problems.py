@@ -6,11 +6,11 @@ import json
 import numpy as np
 import pytest
 
-from alcpso import environment, problems
-from alcpso.errors import InputError
-from alcpso.ik import plan_points
-from alcpso.problem import TimeJerkProblem
+from alcpso.base.errors import InputError
 from alcpso.solvers.space import scale_range
+from alcpso.task import environment, problems
+from alcpso.task.problem import TimeJerkProblem
+from alcpso.task.waypoints import plan_points
 
 
 def test_every_suite_file_is_a_complete_environment_with_its_source_on_top():

@@ -8,11 +8,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from alcpso import environment, problems
-from alcpso.errors import InputError
-from alcpso.problem import TimeJerkProblem
+from alcpso.base.errors import InputError
 from alcpso.solvers import DEFAULT_METHOD, METHODS, solve
 from alcpso.solvers.recommended import distinct_best, polish_count
+from alcpso.task import environment, problems
+from alcpso.task.problem import TimeJerkProblem
 
 SMALL = {"pool": 16, "polish": 1}
 

@@ -42,7 +42,7 @@ def _series(entities, entity):
 
 @pytest.fixture(scope="module")
 def problem(env):
-    from alcpso.problem import TimeJerkProblem
+    from alcpso.task.problem import TimeJerkProblem
 
     return TimeJerkProblem.from_environment(env, k_t=0.5)
 
@@ -85,7 +85,7 @@ def test_entities_and_values_equal_the_trajectory(written, problem):
 
 
 def test_arm_follows_the_joint_trajectory(written, problem, env):
-    from alcpso.robot import PlanarArm
+    from alcpso.models.robot import PlanarArm
 
     entities = _read(written)
     arm = PlanarArm.from_environment(env.robot)
@@ -129,8 +129,9 @@ def test_same_run_same_content_and_no_wall_clock(written, problem, env, tmp_path
     again = tmp_path / "again.rrd"
     code = textwrap.dedent(f"""
         import numpy as np
-        from alcpso import environment, recording
-        from alcpso.problem import TimeJerkProblem
+        from alcpso import recording
+        from alcpso.task import environment
+        from alcpso.task.problem import TimeJerkProblem
         env = environment.load()
         p = TimeJerkProblem.from_environment(env, k_t=0.5)
         recording.record_solution({str(again)!r}, p, np.full(8, 7.5), env, rate_hz={RATE},
@@ -209,7 +210,7 @@ def test_without_arm_and_atomic_replace(problem, tmp_path):
     assert "/position/q1" in entities and not any(e.startswith("/arm") for e in entities)
     assert not any(e.startswith("/velocity/limits") for e in entities)
     before = target.read_bytes()
-    from alcpso.robot import PlanarArm
+    from alcpso.models.robot import PlanarArm
 
     with pytest.raises(ValueError, match="joints"):                  # a bad input leaves the old file
         recording.record(target, traj, rate_hz=1.0, arm=PlanarArm((1.0, 1.0)))
@@ -305,9 +306,10 @@ def test_urdf_visuals_read_primitives_and_meshes(tmp_path):
 def test_urdf_arm_is_drawn_with_its_visuals(tmp_path):
     """The UR5's cylinders move with its links: each link's transform over time is Pinocchio's placement."""
     pytest.importorskip("pinocchio")
-    from alcpso import environment, resources
-    from alcpso.problem import TimeJerkProblem
-    from alcpso.robot import from_environment
+    from alcpso.base import resources
+    from alcpso.models.robot import from_environment
+    from alcpso.task import environment
+    from alcpso.task.problem import TimeJerkProblem
 
     env = environment.load(resources.data("problems", "ur5_polyline.toml"))
     problem = TimeJerkProblem.from_environment(env)

@@ -13,7 +13,8 @@ from pathlib import Path
 
 import pytest
 
-from alcpso import cli, reproduce, resources
+from alcpso import cli, reproduce
+from alcpso.base import resources
 
 
 def run_01(out: Path) -> None:
@@ -35,7 +36,7 @@ def test_a_users_files_in_out_survive_a_run_and_a_rerun(tmp_path):
     run_01(out)                                   # the second run replaces its own files only
     for path, data in mine.items():
         assert path.read_bytes() == data
-    listed = set(reproduce._read_manifest(out)["files"])
+    listed = set(reproduce.staging._read_manifest(out)["files"])
     assert "figures/fig1.png" in listed and "figures/thesis.png" not in listed
     assert not list(out.glob(".staging-*")) and not list(out.glob(".old-*"))
 
@@ -121,6 +122,6 @@ def test_sigterm_removes_the_staging_folder_and_the_next_run_removes_a_killed_on
     stale.mkdir()
     dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True,
                           text=True).stdout.strip()
-    (stale / reproduce.PID).write_text(dead)
+    (stale / reproduce.staging.PID).write_text(dead)
     run_01(out)
     assert not stale.exists()

@@ -7,10 +7,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from alcpso import environment, paper, schema
-from alcpso.ik import plan_points, solve_ik
-from alcpso.paths import CirclePath
-from alcpso.robot import PlanarArm
+from alcpso import schema
+from alcpso.models.paths import CirclePath
+from alcpso.models.robot import PlanarArm
+from alcpso.task import environment, paper
+from alcpso.task.ik import solve_ik
+from alcpso.task.waypoints import plan_points
 
 
 @pytest.fixture(scope="module")

@@ -11,11 +11,14 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from alcpso import accuracy, cli, environment, ik, paths, resources, robot, schema
-from alcpso.errors import InputError
-from alcpso.problem import TimeJerkProblem
-from alcpso.robot import DHArm, PlanarArm
+from alcpso import cli, schema
+from alcpso.base import resources
+from alcpso.base.errors import InputError
+from alcpso.models import paths, robot
+from alcpso.models.robot import DHArm, PlanarArm
 from alcpso.solvers import solve
+from alcpso.task import accuracy, environment, ik, waypoints
+from alcpso.task.problem import TimeJerkProblem
 
 PROBLEMS = ("puma560_circle", "ur5_polyline", "planar4_line")
 # a 6-joint arm with every DH parameter nonzero somewhere, offsets included
@@ -166,12 +169,12 @@ task_weights = {{weights}}
                         f'tip_link = "tool"\nstart_deg = {list(env.robot.start_deg)}\n'
                         + common.format(center="center_mm = [3600.0, 0.0, 0.0]\nnormal = [0.0, 0.0, 1.0]",
                                         weights="[1.0, 1.0, 1.0, 1.0]"), "urdf.toml")
-    a = ik.plan_points(environment.load(planar))
-    b = ik.plan_points(environment.load(spatial))
+    a = waypoints.plan_points(environment.load(planar))
+    b = waypoints.plan_points(environment.load(spatial))
     assert a.shape == b.shape == (3, 7)
     np.testing.assert_allclose(b, a, atol=1e-6)
     # and the planar circle without start_angle_deg is the paper's (its start tip is 0.06 mm below y = 0)
-    np.testing.assert_allclose(a, ik.plan_points(env.with_changes(waypoints=schema.Waypoints("ik", None))),
+    np.testing.assert_allclose(a, waypoints.plan_points(env.with_changes(waypoints=schema.Waypoints("ik", None))),
                                atol=0.02)
 
 
@@ -199,8 +202,8 @@ def arc_parameter(path, p) -> np.ndarray:
 def test_ik_plan_points_on_the_path_equally_spaced(name):
     needs(name)
     env = environment.load(problem_file(name))
-    arm, path = ik.task_of(env)
-    times, q = ik.path_plan_points(env)
+    arm, path = waypoints.task_of(env)
+    times, q = waypoints.path_plan_points(env)
     tip = arm.forward(np.deg2rad(q.T))
     assert np.all(path.distance(tip) < 0.1)
     np.testing.assert_allclose(tip, path.plan_positions(), atol=0.1)
@@ -287,7 +290,7 @@ def test_deviation_from_a_chord_in_closed_form():
 
 def test_deviation_of_the_papers_task(env, paper_problem):
     """Table 1's plan points at the paper's K_T = 1 times (Table 2): the tip strays tens of mm."""
-    from alcpso import paper
+    from alcpso.task import paper
 
     h = paper.table(2)["kt_1"].to_numpy()[: paper_problem.intervals]
     d = accuracy.from_environment(env, paper_problem.trajectory(h))
@@ -433,7 +436,7 @@ def test_bad_input_is_one_line_and_exit_2(case, tmp_path, capsys):
 def test_tracking_error_above_the_tolerance_names_where(env, tmp_path, capsys):
     ik_env = env.with_changes(waypoints=schema.Waypoints("ik", None), ik=replace(env.ik, tolerance_mm=1e-4))
     with pytest.raises(InputError) as e:
-        ik.plan_points(ik_env)
+        waypoints.plan_points(ik_env)
     assert "above [ik] tolerance_mm = 0.0001" in str(e.value)
     assert "% of the path, between plan points" in str(e.value)
 
@@ -442,9 +445,9 @@ def test_start_is_brought_onto_the_path(tmp_path):
     """A start 50 mm off the line's start: iterated DLS puts the tip on it before integrating."""
     text = planar_text([1000.0, 800.0], [10.0, 40.0], LINE.format(a="1200, 700", b="900, 300", k=4))
     env = environment.load(write_env(tmp_path, text))
-    arm, path = ik.task_of(env)
+    arm, path = waypoints.task_of(env)
     assert np.linalg.norm(arm.forward(np.deg2rad(env.robot.start_deg)) - [1200, 700]) > 40
-    _, q = ik.path_plan_points(env)
+    _, q = waypoints.path_plan_points(env)
     np.testing.assert_allclose(arm.forward(np.deg2rad(q.T)), path.plan_positions(), atol=0.1)
 
 
@@ -491,6 +494,6 @@ def test_urdf_without_pinocchio_names_the_extra(tmp_path, monkeypatch, capsys):
 def test_long_runs_report_progress(env, monkeypatch):
     monkeypatch.setattr(ik, "_PROGRESS_AFTER_S", 0.0)
     seen = []
-    arm, path = ik.task_of(env.with_changes(waypoints=schema.Waypoints("ik", None)))
+    arm, path = waypoints.task_of(env.with_changes(waypoints=schema.Waypoints("ik", None)))
     ik.solve_ik(arm, env.robot.start_deg, path, env.ik, path.plan_times(), progress=seen.append)
     assert seen and all(0.0 <= f <= 1.0 for f in seen) and seen == sorted(seen)

@@ -1,4 +1,4 @@
-"""The MuJoCo physics check (alcpso.simulation): MuJoCo's own inverse dynamics of its own reading of the
+"""The MuJoCo physics check (alcpso.peers.simulation): MuJoCo's own inverse dynamics of its own reading of the
 URDF against our RNEA, a slow trajectory tracked to small error with the exact feed-forward, the same
 bits from the same inputs, one clear error for a model without inertias, and the flexible payload
 that starts at rest in its equilibrium."""
@@ -13,10 +13,12 @@ import pytest
 pytest.importorskip("pinocchio")
 pytest.importorskip("mujoco")
 
-from alcpso import problems, resources, simulation  # noqa: E402
-from alcpso.errors import InputError  # noqa: E402
+from alcpso.base import resources
+from alcpso.base.errors import InputError  # noqa: E402
+from alcpso.models.trajectory import Trajectory  # noqa: E402
+from alcpso.peers import simulation  # noqa: E402
 from alcpso.schema import Robot  # noqa: E402
-from alcpso.trajectory import Trajectory  # noqa: E402
+from alcpso.task import problems
 
 START = [0.0, -90.0, 90.0, -90.0, -90.0, 0.0]
 

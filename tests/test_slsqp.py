@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize
 
-from alcpso import problems
-from alcpso.problem import TimeJerkProblem
 from alcpso.solvers import slsqp
 from alcpso.solvers.space import FeasibleSampler, box, uniform_on_simplex
 from alcpso.solvers.sqp import _Batch, multistart, run_starts
+from alcpso.task import problems
+from alcpso.task.problem import TimeJerkProblem
 
 pytestmark = pytest.mark.skipif(slsqp._slsqp is None, reason="this scipy has no reverse-communication SLSQP")
 

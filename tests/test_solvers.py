@@ -6,9 +6,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from alcpso.environment import load
-from alcpso.errors import InputError
-from alcpso.problem import TimeJerkProblem
+from alcpso.base.errors import InputError
 from alcpso.schema import Limits
 from alcpso.solvers import FEASIBILITY_TOL, solve
 from alcpso.solvers.alcpso import alcpso, augmented_lagrange, lagrangian
@@ -16,6 +14,8 @@ from alcpso.solvers.cpso import constriction, cpso
 from alcpso.solvers.penalty import barrier, interior_penalty
 from alcpso.solvers.space import FeasibleSampler, box, scale_range, simplex_sampler
 from alcpso.solvers.sqp import multistart, sqp
+from alcpso.task.environment import load
+from alcpso.task.problem import TimeJerkProblem
 
 TABLE2 = {1.0: 84.4568, 0.8: 106.508, 0.5: 81.7840, 0.2: 41.1919, 0.0: 6.783}
 # multi-start SQP, 64 starts, seed 2017 (benchmarks/quality.py prints them again)

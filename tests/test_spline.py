@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 from scipy.interpolate import CubicSpline
 
-from alcpso import spline
-from alcpso.problem import TimeJerkProblem
+from alcpso.models import spline
 from alcpso.schema import Limits
+from alcpso.task.problem import TimeJerkProblem
 
 
 def paper_rows(env):

@@ -9,8 +9,8 @@ import pandas as pd
 import pytest
 
 from alcpso import report, study
-from alcpso.environment import load
-from alcpso.problem import TimeJerkProblem
+from alcpso.task.environment import load
+from alcpso.task.problem import TimeJerkProblem
 
 
 @pytest.fixture(scope="module")

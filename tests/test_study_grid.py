@@ -21,8 +21,8 @@ import pytest
 
 from alcpso import cli, study
 from alcpso.cli import study as cli_study
-from alcpso.environment import load
-from alcpso.problem import TimeJerkProblem
+from alcpso.task.environment import load
+from alcpso.task.problem import TimeJerkProblem
 
 distributed = pytest.importorskip("distributed")
 

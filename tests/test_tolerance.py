@@ -1,5 +1,5 @@
-"""The path within a tolerance (alcpso.tolerance, [path] deviation_mm, solve --deviation-mm), checked by a
-forward kinematics and a spline written here, independently of alcpso.accuracy and alcpso.robot."""
+"""The path within a tolerance (alcpso.solvers.tolerance, [path] deviation_mm, solve --deviation-mm), checked by a
+forward kinematics and a spline written here, independently of alcpso.task.accuracy and alcpso.models.robot."""
 
 import json
 import re
@@ -9,8 +9,10 @@ import pytest
 from scipy.interpolate import CubicSpline
 from scipy.spatial.transform import Rotation
 
-from alcpso import accuracy, environment, paths, tolerance
-from alcpso.errors import InputError
+from alcpso.base.errors import InputError
+from alcpso.models import paths
+from alcpso.solvers import tolerance
+from alcpso.task import accuracy, environment
 from tests.test_environment import MINIMAL, write
 
 ROOT = "data/problems"
@@ -221,7 +223,7 @@ def test_pose_task_reports_orientation_without_refining(cli):
 
 
 def test_deviation_key_with_a_table_in_the_file(cli, tmp_path):
-    from alcpso import resources
+    from alcpso.base import resources
 
     text = resources.default_environment().read_text()
     text = text.replace("plan_points = 7", "plan_points = 7\ndeviation_mm = 1.0", 1)

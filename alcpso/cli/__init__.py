@@ -1,7 +1,7 @@
 """Command line: ``alcpso ik | evaluate | solve | pareto | reproduce | study``.
 
 One module per command, each with ``add_parser(sub)`` and ``run(args) -> int``. Command code lives
-here, not in the library: the library raises :class:`~alcpso.errors.InputError` naming the parameter
+here, not in the library: the library raises :class:`~alcpso.base.errors.InputError` naming the parameter
 it was given (a check takes the name to report, and the commands pass their flags), and this layer
 turns it into one line on stderr and exit 2.
 """
@@ -11,7 +11,7 @@ from __future__ import annotations
 import errno
 import sys
 
-from ..errors import InputError
+from ..base.errors import InputError
 from . import evaluate, ik, pareto, reproduce, solve, study
 from .common import EXIT_INFEASIBLE, EXIT_INPUT, EXIT_INTERRUPTED, EXIT_OK, Parser
 

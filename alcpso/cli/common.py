@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from ..errors import InputError
+from ..base.errors import InputError
 
 EXIT_OK, EXIT_INPUT, EXIT_INFEASIBLE, EXIT_INTERRUPTED = 0, 2, 3, 130
 
@@ -87,14 +87,14 @@ def add_objective(p: argparse.ArgumentParser) -> None:
 
 
 def environment(args):
-    from .. import environment
+    from ..task import environment
 
     return environment.load(args.env)
 
 
 def problem(env, args):
-    from ..environment import check_alpha, check_k_t
-    from ..problem import TimeJerkProblem
+    from ..task.environment import check_alpha, check_k_t
+    from ..task.problem import TimeJerkProblem
 
     k_t = None if args.kt is None else check_k_t(args.kt, "--kt")
     alpha = None if args.alpha is None else check_alpha(args.alpha, "--alpha")

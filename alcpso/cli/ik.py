@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ..errors import InputError
+from ..base.errors import InputError
 from .common import EXIT_OK, add_env, environment, table, to_json
 
 
@@ -13,7 +13,7 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from ..ik import path_plan_points
+    from ..task.waypoints import path_plan_points
 
     env = environment(args)
     if env.robot is None or env.path is None:

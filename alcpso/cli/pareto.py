@@ -6,8 +6,8 @@ import argparse
 from pathlib import Path
 
 from .. import pareto
-from ..errors import InputError
-from ..files import target
+from ..base.errors import InputError
+from ..base.outputs import target
 from ..study import processes
 from .common import EXIT_OK, add_env, environment, plain_int, table, to_json
 
@@ -37,8 +37,8 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from ..environment import check_seed
-    from ..files import check_ours, folder_lock, record_ours
+    from ..base.folders import check_ours, folder_lock, record_ours
+    from ..task.environment import check_seed
 
     env = environment(args)
     folder = Path(args.out)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from ..errors import NotebookFailed
+from ..base.errors import NotebookFailed
 from .common import EXIT_OK
 
 EXIT_FAILED = 1               # a notebook failed (the message names it and its cell)

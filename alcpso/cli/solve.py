@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import sys
 
-from ..errors import InputError
+from ..base.errors import InputError
 from .common import (
     EXIT_INFEASIBLE,
     EXIT_OK,
@@ -58,7 +58,7 @@ def check_samples(problem, rate_hz: float) -> None:
 
 def write_csv(out, trajectory, rate_hz: float, limits, dynamics=None):
     """Write the controller's file and check every sample written against every limit."""
-    from ..samples import check_samples, write_csv
+    from ..models.samples import check_samples, write_csv
 
     t, samples = write_csv(out, trajectory, rate_hz, dynamics)
     return check_samples(t, samples, limits)
@@ -68,7 +68,7 @@ def peak_torques(dynamics, trajectory):
     """Peak |τ| per joint over the trajectory sampled at 1 kHz, N m."""
     import numpy as np
 
-    from ..dynamics import along
+    from ..models.dynamics import along
 
     return np.abs(along(dynamics, trajectory.sample(1000.0)[1])).max(axis=0)
 
@@ -105,9 +105,9 @@ def run(args) -> int:
 def _run(args) -> int:
     from types import SimpleNamespace
 
-    from ..environment import check_alpha, check_k_t, check_seed, with_deviation
-    from ..files import STDOUT, target
+    from ..base.outputs import STDOUT, target
     from ..solvers import solve
+    from ..task.environment import check_alpha, check_k_t, check_seed, with_deviation
 
     env = environment(args)
     if args.deviation_mm is not None:
@@ -135,14 +135,14 @@ def _run(args) -> int:
     if outputs:
         check_samples(prob, rate)
     report = sys.stderr if STDOUT in (args.csv, args.rrd) else sys.stdout
-    from ..dynamics import maybe
+    from ..models.dynamics import maybe
 
     if not refining and prob.torque_limited:
         _static_check(prob)
     refined = None
     with heartbeat(f"solve ({args.method or 'default'})"):
         if refining:
-            from ..tolerance import refine
+            from ..solvers.tolerance import refine
 
             refined = refine(env, k_t=k_t, alpha=alpha, method=args.method, seed=args.seed)
             env, prob, result = refined.env, refined.problem, refined.result
@@ -160,8 +160,8 @@ def _run(args) -> int:
     if refined is not None:
         deviation, orientation = refined.deviation, refined.orientation
     elif env.robot is not None and env.path is not None:     # how far the tip strays from the path
-        from ..accuracy import from_environment as path_deviation
-        from ..accuracy import orientation_from_environment
+        from ..task.accuracy import from_environment as path_deviation
+        from ..task.accuracy import orientation_from_environment
 
         deviation = path_deviation(env, prob.trajectory(result.h))
         orientation = orientation_from_environment(env, prob, result.h)

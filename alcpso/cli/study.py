@@ -6,7 +6,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from ..errors import InputError
+from ..base.errors import InputError
 from .common import EXIT_INTERRUPTED, EXIT_OK, plain_float, plain_int
 
 
@@ -45,9 +45,9 @@ def command(env_files: Sequence[str], methods: str, k_ts: str, seeds: int, out: 
 
     Every input is checked, every file loaded and the scheduler reached before the first run.
     """
-    from .. import environment
-    from ..ik import plan_points
     from ..study import CSV, TABLE, study
+    from ..task import environment
+    from ..task.waypoints import plan_points
 
     tasks = {}
     for f in env_files:

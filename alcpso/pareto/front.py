@@ -25,14 +25,14 @@ from typing import Any
 
 import numpy as np
 
-from ..environment import check_seed
-from ..errors import InputError
-from ..problem import TimeJerkProblem
+from ..base.errors import InputError
 from ..schema import Environment
 from ..solvers import METHODS, solve
 from ..solvers.result import Result, rank
 from ..solvers.space import simplex_sampler
 from ..study import processes
+from ..task.environment import check_seed
+from ..task.problem import TimeJerkProblem
 from .grid import check_points, epsilon_rounds, epsilon_starts, feasible_scale, refine_taus, tau_grid, weighted_starts
 from .io import COLUMNS
 

@@ -15,10 +15,10 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InputError
-from ..files import check_count
-from ..problem import TimeJerkProblem
+from ..base.errors import InputError
+from ..base.memory import check_count
 from ..solvers.space import scale_range
+from ..task.problem import TimeJerkProblem
 from .indicators import best_known_front, indicator_space, space_bounds
 
 # Fronts of fewer epsilon points are solved in one round on ``tau_grid``.

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InputError
+from ..base.errors import InputError
 
 PARETO_EXTRA = 'NSGA-II needs pymoo: pip install "alcpso[pareto]"'
 DUPLICATE_RTOL = 1e-6      # points within this relative distance in both objectives are one point

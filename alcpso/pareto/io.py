@@ -8,7 +8,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from ..files import atomic_path
+from ..base.outputs import atomic_path
 from .indicators import nondominated
 
 # front.csv, in this order; k_t and tau are the weighting and the time limit of the problem each point

@@ -11,10 +11,10 @@ from typing import Any
 
 import numpy as np
 
-from ..problem import TimeJerkProblem
 from ..schema import Environment
 from ..solvers.result import FEASIBILITY_TOL
 from ..solvers.space import box, uniform_on_simplex
+from ..task.problem import TimeJerkProblem
 from .indicators import nondominated_mask, require_pymoo
 
 

@@ -26,7 +26,7 @@ Entity layout (j = 1..N):
     /arm/visuals/{link}/{k} static Transform3D and Boxes3D, Cylinders3D, Ellipsoids3D or Asset3D: its visuals
     /run            static TextDocument (markdown): the run's metadata
 
-Each time series' x axis runs on past the end (``LEGEND_MARGIN``), and its legend sits there, at the
+Each time series' x axis runs on past the end (``blueprint.LEGEND_MARGIN``), and its legend sits there, at the
 top right, so it covers no sample (rerun's default puts it over the first seconds).
 
 Rerun's 2D view draws y downwards (rerun-io/rerun#1387); the data are logged in the robot's own
@@ -52,22 +52,18 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..files import Target
+from ..base.outputs import Target
 from .arm import bounds, log_arm, points, scene, virtual_knots
+from .blueprint import NAMESPACE, QUANTITIES, TIMELINE, UNITS, blueprint
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..problem import TimeJerkProblem
-    from ..robot import PlanarArm
+    from ..models.robot import PlanarArm
+    from ..models.trajectory import Trajectory
     from ..schema import Environment, Limits
     from ..solvers.result import Result
-    from ..trajectory import Trajectory
+    from ..task.problem import TimeJerkProblem
 
 APPLICATION_ID = "alcpso"
-TIMELINE = "time"
-QUANTITIES = ("position", "velocity", "acceleration", "jerk")
-UNITS = {"position": "deg", "velocity": "deg/s", "acceleration": "deg/s²", "jerk": "deg/s³"}
-LEGEND_MARGIN = 0.3     # the time series' x axes run on by this fraction of the duration, for the legend
-_NAMESPACE = uuid.UUID("5d0c7f0e-2c1a-4c55-9a3e-6a1f3b7e2017")   # fixed: ids are uuid5 of content
 _PALETTE = ((31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189),
             (140, 86, 75), (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207))
 
@@ -79,7 +75,7 @@ def record(path: str | os.PathLike | Target, trajectory: Trajectory, *, rate_hz:
            recording_id: str | None = None, dynamics=None) -> Path:
     """Write ``trajectory`` sampled at ``rate_hz`` (end included) to an ``.rrd`` file.
 
-    The file is written beside its destination and renamed into place (``alcpso.files``), so a reader
+    The file is written beside its destination and renamed into place (``alcpso.base.outputs``), so a reader
     never sees half a recording; the same inputs give the same content (see ``content``).
 
     Parameters
@@ -93,14 +89,14 @@ def record(path: str | os.PathLike | Target, trajectory: Trajectory, *, rate_hz:
     limits : Limits, optional
         Adds the ± lines of velocity, acceleration and jerk.
     arm : optional
-        Any model of ``alcpso.robot``; adds the arm, in 2D or 3D after its ``dimension``.
+        Any model of ``alcpso.models.robot``; adds the arm, in 2D or 3D after its ``dimension``.
     path_xy, plan_points_xy : array, optional
         (M, dimension) mm, the desired path, and (K, dimension) mm, the tip at the plan points; static.
     metadata : mapping, optional
         Name -> value, shown as the ``/run`` text.
     name, recording_id : str, optional
         The recording's name in the viewer, and its id (default: derived from the content).
-    dynamics : alcpso.dynamics.ArmDynamics, optional
+    dynamics : alcpso.models.dynamics.ArmDynamics, optional
         Adds the joint torques (``/torque``, N m), with their ± limits when ``limits`` has torque_nm.
 
     Returns
@@ -137,8 +133,8 @@ def record(path: str | os.PathLike | Target, trajectory: Trajectory, *, rate_hz:
         recording_id = str(_content_id(trajectory, t_ns, metadata, limits, arm, path_xy, plan_points_xy))
     name = name or _default_name(metadata)
 
-    from ..errors import InputError
-    from ..files import atomic_path
+    from ..base.errors import InputError
+    from ..base.outputs import atomic_path
     from .rerun_private import save_with_blueprint
 
     rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id, send_properties=False)
@@ -149,10 +145,10 @@ def record(path: str | os.PathLike | Target, trajectory: Trajectory, *, rate_hz:
         try:
             rec.set_log_time_enabled(False)
             rec.set_log_tick_enabled(False)
-            blueprint = _blueprint(trajectory, joints, arm is not None,
-                                   bounds(trajectory, t, arm, path_xy, plan_points_xy), spatial=dim == 3,
-                                   torque=torque is not None)
-            save_with_blueprint(rec, tmp, APPLICATION_ID, blueprint)
+            layout = blueprint(trajectory, joints, arm is not None,
+                               bounds(trajectory, t, arm, path_xy, plan_points_xy), spatial=dim == 3,
+                               torque=torque is not None)
+            save_with_blueprint(rec, tmp, APPLICATION_ID, layout)
             rec.send_recording_name(name)
             index = [rr.TimeColumn(TIMELINE, duration=t_ns.astype("timedelta64[ns]"))]
             for q in QUANTITIES:
@@ -218,7 +214,7 @@ def record_result(path: str | os.PathLike | Target, problem: TimeJerkProblem, re
 
 def _dynamics(problem: TimeJerkProblem, env: Environment | None):
     """The problem's dynamics, or the robot's when it has inertias: the torques a recording shows."""
-    from ..dynamics import maybe
+    from ..models.dynamics import maybe
 
     return maybe(env.robot if env is not None else None, problem.dynamics)
 
@@ -312,7 +308,7 @@ def _content_id(trajectory, t_ns, metadata, limits, arm, path_xy, plan_points_xy
     h.update(repr(getattr(arm, "link_lengths_mm", None)).encode())
     if arm is not None and not hasattr(arm, "link_lengths_mm"):     # a spatial arm: its geometry
         h.update(np.ascontiguousarray(arm.joint_positions(np.zeros(arm.joints)), dtype=float).tobytes())
-    return uuid.uuid5(_NAMESPACE, h.hexdigest())
+    return uuid.uuid5(NAMESPACE, h.hexdigest())
 
 
 def _jsonable(v):
@@ -375,56 +371,6 @@ def _log_knots(rr, rec, trajectory, joints: int) -> None:
             what = f"plan point {plan}"
         text.append(f"knot {i + 1} ({what}) at t = {t:.6g} s")
     rec.send_columns("knots", index, rr.TextLog.columns(text=text, level=["INFO"] * len(text)), strict=True)
-
-
-def _blueprint(trajectory, joints: int, has_arm: bool, bounds, spatial: bool = False, torque: bool = False):
-    """The arm (with the run's text under it) beside the four time series; ids from names."""
-    import rerun.blueprint as rrb
-
-    # rerun puts a plot's legend over its first seconds; the x axis runs on past the end instead,
-    # and the legend sits in that empty margin, so it covers no sample
-    margin = rrb.TimeAxis(view_range=rrb.TimeRange(
-        start=rrb.TimeRangeBoundary.absolute(seconds=0.0),
-        end=rrb.TimeRangeBoundary.absolute(seconds=trajectory.duration * (1.0 + LEGEND_MARGIN))))
-    series = [rrb.TimeSeriesView(origin=f"/{q}", name=f"{q} [{UNITS[q]}]", axis_x=margin,
-                                 plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.RightTop))
-              for q in QUANTITIES]
-    if torque:
-        series.append(rrb.TimeSeriesView(origin="/torque", name="torque [N m]", axis_x=margin,
-                                         plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.RightTop)))
-    text = rrb.Tabs(rrb.TextDocumentView(origin="/run", name="run"),
-                    rrb.TextLogView(origin="/knots", name="knots"))
-    if has_arm and spatial:
-        arm_view = rrb.Spatial3DView(
-            origin="/", contents=["+ /arm/**"], name="arm (mm)",
-            overrides={"/arm/trace": rrb.VisibleTimeRanges(
-                timeline=TIMELINE, start=rrb.TimeRangeBoundary.infinite(),
-                end=rrb.TimeRangeBoundary.cursor_relative())})
-        left = rrb.Vertical(arm_view, text, row_shares=[3, 1])
-    elif has_arm:
-        (x0, x1), (y0, y1) = bounds
-        arm_view = rrb.Spatial2DView(
-            origin="/", contents=["+ /arm/**"], name="arm (mm)",
-            visual_bounds=rrb.VisualBounds2D(x_range=[x0, x1], y_range=[y0, y1]),
-            overrides={"/arm/trace": rrb.VisibleTimeRanges(
-                timeline=TIMELINE, start=rrb.TimeRangeBoundary.infinite(),
-                end=rrb.TimeRangeBoundary.cursor_relative())})
-        left = rrb.Vertical(arm_view, text, row_shares=[3, 1])
-    else:
-        left = text
-    root = rrb.Horizontal(left, rrb.Vertical(*series), column_shares=[1, 1])
-    _fix_ids(root, "root")
-    return rrb.Blueprint(root, rrb.TimePanel(timeline=TIMELINE), collapse_panels=False)
-
-
-def _fix_ids(part, key: str) -> None:
-    """Replace rerun's random view and container uuids by ones derived from the layout position."""
-    import rerun.blueprint as rrb
-
-    part.id = uuid.uuid5(_NAMESPACE, key)
-    if isinstance(part, rrb.Container):
-        for i, child in enumerate(part.contents):
-            _fix_ids(child, f"{key}/{i}")
 
 
 def _markdown(metadata: Mapping[str, Any], trajectory, rate_hz: float, samples: int) -> str:

@@ -17,8 +17,8 @@ import numpy as np
 from .visuals import log_visuals
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..problem import TimeJerkProblem
     from ..schema import Environment
+    from ..task.problem import TimeJerkProblem
 
 # What the two dimensions differ in: the archetypes, and each entity's radius, in mm for a planar
 # arm and as a multiple of 1 % of a spatial arm's extent.
@@ -49,7 +49,7 @@ def scene(problem: TimeJerkProblem, env: Environment | None) -> dict[str, Any]:
     """The arm, its desired path and the tip at the plan points, when the environment has a robot."""
     if env is None or env.robot is None:
         return {}
-    from .. import paths, robot
+    from ..models import paths, robot
 
     arm = robot.from_environment(env.robot)
     out: dict[str, Any] = {"arm": arm,

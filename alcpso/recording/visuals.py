@@ -4,7 +4,7 @@ Each ``<visual>`` of a link in the chain is logged once, static, in its link's f
 ``Asset3D`` (a file rerun reads: .stl, .obj, .glb, .gltf; ``package://`` and relative names are
 looked up beside the URDF file), a box, cylinder or sphere as ``Boxes3D``, ``Cylinders3D`` or
 ``Ellipsoids3D``, with the visual's origin as a static transform. The link's placement at every
-sample time (Pinocchio's kinematics, :meth:`alcpso.robot.URDFArm.link_placements`) is one
+sample time (Pinocchio's kinematics, :meth:`alcpso.models.robot.URDFArm.link_placements`) is one
 ``Transform3D`` column over the timeline, so the geometry moves with the sticks. URDF metres become
 the recording's millimetres.
 
@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..urdf import read_urdf
+from ..models.urdf import read_urdf
 
 DEFAULT_COLOR = (170, 170, 170, 255)
 MESH_SUFFIXES = (".stl", ".obj", ".glb", ".gltf")
@@ -101,7 +101,7 @@ def urdf_visuals(path, links) -> list[Visual]:
 
     Examples
     --------
-    >>> from alcpso import resources
+    >>> from alcpso.base import resources
     >>> v = urdf_visuals(resources.data("robots", "ur5.urdf"), ["base_link"])
     >>> v[0].kind, v[0].size
     ('cylinder', (0.075, 0.06))

@@ -14,8 +14,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from .. import accuracy as _accuracy
 from ..schema import Environment, Waypoints
+from ..task import accuracy as _accuracy
 from .figures import _pyplot
 
 
@@ -54,7 +54,7 @@ def sweep(env: Environment, counts, *, k_t: float = 1.0, method: str = "sqp",
 
     Examples
     --------
-    >>> from alcpso import environment
+    >>> from alcpso.task import environment
     >>> from alcpso.report import accuracy
     >>> env = environment.load(overrides={"sqp": {"starts": 1}})
     >>> table, runs = accuracy.sweep(env, [7])
@@ -63,8 +63,8 @@ def sweep(env: Environment, counts, *, k_t: float = 1.0, method: str = "sqp",
     """
     import pandas as pd
 
-    from ..problem import TimeJerkProblem
     from ..solvers import solve
+    from ..task.problem import TimeJerkProblem
 
     seed = env.seeds.default if seed is None else seed
     rows, runs = [], {}
@@ -132,12 +132,12 @@ def paths_figure(runs, title: str | None = None):
     """The desired path and the executed tip path at each plan-point count, drawn over each other
     (in 3D for a spatial arm), with the plan points of the largest count; beside it the deviation
     magnified along the path, which at full scale no eye could see."""
-    from .. import ik
+    from ..task import waypoints
 
     plt = _pyplot()
     counts = sorted(runs)
     first = runs[counts[0]]
-    arm, path = ik.task_of(first["env"])
+    arm, path = waypoints.task_of(first["env"])
     spatial = arm.dimension == 3
     fig = plt.figure(figsize=(12, 5), constrained_layout=True)
     ax = fig.add_subplot(1, 2, 1, projection="3d" if spatial else None)

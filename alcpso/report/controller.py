@@ -1,6 +1,6 @@
 """Notebook 10_controller: our minimum-time trajectory beside what a user would otherwise run.
 
-The peers (``alcpso.controllers``): ruckig, jerk-limited and stopping at each plan point, and toppra,
+The peers (``alcpso.peers.controllers``): ruckig, jerk-limited and stopping at each plan point, and toppra,
 the time-optimal parameterisation of a spline through the plan points under velocity and acceleration
 limits. Every trajectory is sampled at the same rate and checked against every limit, so the table
 compares like with like: total time, the worst sample against each kind of limit, the peak jerk of
@@ -13,8 +13,8 @@ from collections.abc import Callable, Mapping
 
 import numpy as np
 
-from .. import controllers
-from ..samples import KINDS, check_samples, check_trajectory, read_csv
+from ..models.samples import KINDS, check_samples, check_trajectory, read_csv
+from ..peers import controllers
 from ..schema import Environment
 
 # label -> (library, how it is called); the order is the table's
@@ -44,12 +44,12 @@ def peer_trajectories(plan_points_deg, limits, grid: int = 1000,
     Returns
     -------
     dict
-        label -> trajectory (``alcpso.controllers.Timed``), in the order of PEERS.
+        label -> trajectory (``alcpso.peers.controllers.Timed``), in the order of PEERS.
 
     Examples
     --------
     >>> from alcpso import load
-    >>> from alcpso.ik import plan_points
+    >>> from alcpso.task.waypoints import plan_points
     >>> env = load()
     >>> sorted(peer_trajectories(plan_points(env), env.limits, grid=100, log=lambda s: None))[0]
     'ruckig'
@@ -72,7 +72,7 @@ def comparison_table(trajectories: Mapping[str, object], env: Environment, rate_
     path deviation (max, RMS, between which plan points) when the environment has a robot and a path.
 
     Ratios are the largest sampled |value| over its limit, for the joint where it is largest; the jerk
-    also counts the acceleration's change between consecutive samples (``alcpso.samples.check_samples``).
+    also counts the acceleration's change between consecutive samples (``alcpso.models.samples.check_samples``).
     The first row is the reference of the ``time vs first %`` column.
 
     Parameters
@@ -100,7 +100,7 @@ def comparison_table(trajectories: Mapping[str, object], env: Environment, rate_
     """
     import pandas as pd
 
-    from .. import accuracy
+    from ..task import accuracy
 
     rows = {}
     first = None
@@ -179,7 +179,7 @@ def comparison_figure(trajectories: Mapping[str, object], limits, samples: int =
 def tip_figure(trajectories: Mapping[str, object], env: Environment, rate_hz: float = 200.0):
     """The desired path and every trajectory's tip (the first two coordinates), and the tip's distance
     from the path against the fraction of each trajectory's duration; None without a robot and a path."""
-    from .. import accuracy
+    from ..task import accuracy
     from .figures import _pyplot
 
     if env.robot is None or env.path is None:
@@ -190,7 +190,7 @@ def tip_figure(trajectories: Mapping[str, object], env: Environment, rate_hz: fl
     for k, (name, traj) in enumerate(trajectories.items()):
         d = accuracy.from_environment(env, traj, rate_hz=rate_hz)
         if first:
-            from .. import paths, robot
+            from ..models import paths, robot
 
             arm = robot.from_environment(env.robot)
             start_tip = arm.forward(np.deg2rad(np.asarray(env.robot.start_deg)))
@@ -252,14 +252,15 @@ def torque_table(trajectories: Mapping[str, object], env: Environment, dynamics,
 
     Examples
     --------
-    >>> from alcpso import problems, TimeJerkProblem
+    >>> from alcpso import TimeJerkProblem
+    >>> from alcpso.task import problems
     >>> env = problems.task("ur5_torque")                               # doctest: +SKIP
     >>> p = TimeJerkProblem.from_environment(env)                       # doctest: +SKIP
     >>> torque_table({"initial": p.trajectory(p.uniform_start())}, env, p.dynamics, 100)  # doctest: +SKIP
     """
     import pandas as pd
 
-    from ..dynamics import along
+    from ..models.dynamics import along
 
     limit = np.broadcast_to(np.asarray(env.limits.torque_nm, float), (dynamics.joints,))
     rows = {}

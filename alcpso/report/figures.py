@@ -260,7 +260,7 @@ def convergence_figure(result, title: str | None = None):
 
 def save_figure(fig, path: str | Path, dpi: int = 120) -> Path:
     """PNG written whole (temp file, then rename); the figure stays open for the notebook to show."""
-    from ..files import atomic_path
+    from ..base.outputs import atomic_path
 
     path = Path(path)
     with atomic_path(path) as tmp:

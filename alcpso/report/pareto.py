@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InputError
+from ..base.errors import InputError
 from ..pareto import (
     DEFAULT_POINTS,
     PARETO_EXTRA,
@@ -35,7 +35,7 @@ def paper_points():
     """The paper's Table 2 as (K_T, Σh, jerk integral) rows: its five points of the trade-off."""
     import pandas as pd
 
-    from .. import paper
+    from ..task import paper
     from .tables import kt_value
 
     t = paper.table(2)

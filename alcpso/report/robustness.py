@@ -13,10 +13,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import paper as _paper
 from ..schema import Environment
 from ..solvers.result import gap_percent
 from ..study import run
+from ..task import paper as _paper
 from .runs import best_runs, gather_runs
 from .tables import kt_value
 

@@ -11,8 +11,8 @@ from typing import Any
 
 import numpy as np
 
-from .. import paper
 from ..solvers import METHODS
+from ..task import paper
 from .tables import _column, comparison, h_column, kt_label, kt_value, results_table
 
 
@@ -24,7 +24,7 @@ def run_path(runs_dir: str | Path, method: str, k_t: float) -> Path:
 def save_run(path: str | Path, result, **extra) -> Path:
     """A Result's record as JSON (with its constraint values), for 06_summary to gather;
     ``path`` is ``run_path(runs_dir, result.method, result.k_t)``."""
-    from ..files import write_text
+    from ..base.outputs import write_text
 
     data = result.record()
     data.update(g=np.asarray(result.g).tolist(), constraint_names=list(result.constraint_names), **extra)

@@ -42,7 +42,7 @@ def size(name: str) -> dict[str, Any]:
     >>> suite.size("tiny")["seeds"]
     1
     """
-    from ..errors import InputError
+    from ..base.errors import InputError
 
     if name not in SIZES:
         raise InputError(f"size must be one of {', '.join(SIZES)}, got {name!r}")
@@ -59,12 +59,12 @@ def tasks(names: Sequence[str] | None = None, overrides: Mapping[str, Mapping[st
     >>> list(suite.tasks(["paper"]))
     ['paper']
     """
-    from .. import problems
-    from ..environment import load as load_environment
+    from ..task import problems
+    from ..task.environment import load as load_environment
 
     files = {p.stem: p for p in problems.suite()}
     chosen = list(files) if names is None else list(names)
-    from ..errors import InputError
+    from ..base.errors import InputError
 
     for n in chosen:
         if n not in files:
@@ -74,7 +74,7 @@ def tasks(names: Sequence[str] | None = None, overrides: Mapping[str, Mapping[st
 
 def best_known_frame(runs, reference: str | Path | None = None) -> Any:
     """Best-known f per (problem, k_t), the frame that ``hits`` measures against: the lowest of the
-    reference's (``alcpso.problems.best_known_objectives()``, from ``data/problems/best_known.csv``,
+    reference's (``alcpso.task.problems.best_known_objectives()``, from ``data/problems/best_known.csv``,
     when it has the pair) and the feasible runs here, with where it came from.
 
     Returns
@@ -106,10 +106,10 @@ def best_known_frame(runs, reference: str | Path | None = None) -> Any:
 
 
 def _reference(path) -> dict[tuple[str, float], float]:
-    """{(problem, k_t): f}: ``alcpso.problems.best_known_objectives()`` (path None), or a CSV with columns
+    """{(problem, k_t): f}: ``alcpso.task.problems.best_known_objectives()`` (path None), or a CSV with columns
     task (or problem), k_t and objective; {} when there is none."""
     if path is None:
-        from .. import problems
+        from ..task import problems
 
         try:
             return problems.best_known_objectives()

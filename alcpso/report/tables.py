@@ -65,7 +65,7 @@ def results_table(columns):
 
 def write_table(df, path: str | Path) -> Path:
     """CSV at full float precision (the tests re-evaluate the h it holds), written whole."""
-    from ..files import atomic_path
+    from ..base.outputs import atomic_path
 
     path = Path(path)
     with atomic_path(path) as tmp:

@@ -4,7 +4,7 @@
 ``alcpso.schema.settings`` the solver settings; both are importable from here.
 
 Plain frozen dataclasses, importing nothing of this package, so that the models (robot, paths) and
-the solvers can name their settings without the TOML reading (``alcpso.environment``) above them.
+the solvers can name their settings without the TOML reading (``alcpso.task.environment``) above them.
 A field's rule for the reader (sign, least whole number, choices, a bound with its reason) is declared
 with the field in ``metadata``:
 

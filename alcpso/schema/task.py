@@ -90,7 +90,7 @@ class Path:
     normal : tuple of 3 float, optional
         Axis of a circle in space (counter-clockwise about it); None in the plane.
     deviation_mm : float or None
-        Optional tolerance: plan points are added (``alcpso.tolerance``) until the tool, sampled at
+        Optional tolerance: plan points are added (``alcpso.solvers.tolerance``) until the tool, sampled at
         1 kHz, stays within this distance of the path; None keeps ``plan_points`` as given.
     max_plan_points : int or None
         The most plan points the refinement may use (default ``DEFAULT_MAX_PLAN_POINTS``; at least
@@ -141,7 +141,7 @@ class Segments:
         (0: sharp corners). The path the tool must follow, and ``deviation_mm`` is measured from, is
         the blended one.
     deviation_mm : float or None
-        Optional tolerance: plan points are added (``alcpso.tolerance``) until the tool, sampled at
+        Optional tolerance: plan points are added (``alcpso.solvers.tolerance``) until the tool, sampled at
         1 kHz, stays within this distance of the path; None keeps ``plan_points`` as given.
     max_plan_points : int or None
         The most plan points the refinement may use (default ``DEFAULT_MAX_PLAN_POINTS``; at least

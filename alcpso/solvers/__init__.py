@@ -5,10 +5,10 @@
 
 from __future__ import annotations
 
-from ..environment import check_seed, load
-from ..errors import InputError
-from ..problem import TimeJerkProblem
+from ..base.errors import InputError
 from ..schema import Environment
+from ..task.environment import check_seed, load
+from ..task.problem import TimeJerkProblem
 from .result import FEASIBILITY_TOL, History, Result
 
 # "recommended" (the default) is this package's choice for any task; "alcpso" is the paper's algorithm.
@@ -85,7 +85,7 @@ def _check_memory(problem: TimeJerkProblem, method: str, env: Environment) -> No
     A swarm holds a few (particles, joints, knots) arrays per step; SLSQP holds, per start, the
     constraint Jacobian of the unrolled constraints, about 6 joints (n + 2) rows by n columns.
     """
-    from ..files import check_count
+    from ..base.memory import check_count
     from ..schema.task import MAX_COUNT
 
     n, joints = problem.intervals, problem.joints

@@ -27,8 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..problem import TimeJerkProblem
 from ..schema import ALCPSOSettings
+from ..task.problem import TimeJerkProblem
 from .cpso import cpso
 from .result import History, Result
 from .space import FeasibleSampler, box, simplex_sampler

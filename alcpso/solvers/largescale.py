@@ -1,5 +1,5 @@
 """The large-scale path of the recommended solver: the sparse NLP of ``solvers.nlp`` (the spline as
-variables, every limit from its family in ``alcpso.limits``) solved by IPOPT in one run.
+variables, every limit from its family in ``alcpso.task.limits``) solved by IPOPT in one run.
 
 Why: dense SLSQP on h alone does O(n^3) work per iteration on a dense Jacobian of about 4 N n rows; on the
 sparse formulation every row touches one interval, so a sparse interior-point method does O(n) work per
@@ -31,9 +31,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError
-from ..problem import TimeJerkProblem
+from ..base.memory import check_bytes
 from ..schema import MIN_H
+from ..task.problem import TimeJerkProblem
 from .nlp import Nlp, Unsupported
 
 __all__ = ["Answer", "Nlp", "Unsupported", "available", "check_memory", "run"]
@@ -58,25 +58,10 @@ def memory_estimate(intervals: int, joints: int) -> float:
     return BASE_BYTES + BYTES_PER_UNIT * float(intervals) * float(joints)
 
 
-def available_memory() -> float:
-    """Bytes of memory available now (MemAvailable of /proc/meminfo; +inf where it cannot be read)."""
-    try:
-        with open("/proc/meminfo", encoding="ascii") as f:
-            for line in f.read(1 << 16).splitlines():
-                if line.startswith("MemAvailable:"):
-                    return float(line.split()[1]) * 1024.0
-    except OSError:
-        pass
-    return float("inf")
-
-
-def check_memory(intervals: int, joints: int, available_bytes: float | None = None) -> None:
-    """Refuse, before any work, a task whose estimated memory exceeds what is available (one line)."""
-    need = memory_estimate(intervals, joints)
-    have = available_memory() if available_bytes is None else available_bytes
-    if need > have:
-        raise InputError(f"the task ({intervals} intervals x {joints} joints) needs about {need / 1e9:.1f} GB "
-                         f"for the large-scale solver, {have / 1e9:.1f} GB available: use fewer plan points")
+def check_memory(intervals: int, joints: int) -> None:
+    """Refuse, before any work, a task whose estimated memory would not fit (one line)."""
+    check_bytes(memory_estimate(intervals, joints),
+                f"the task ({intervals} intervals x {joints} joints) on the large-scale solver")
 
 
 @dataclass(frozen=True)
@@ -330,7 +315,7 @@ def run(problem: TimeJerkProblem, margin: float = 1e-9, tol: float = 1e-7, max_i
             state["last"] = now
         return 0
 
-    from ..torques import POINTS, points
+    from ..task.torques import POINTS, points
 
     full = points(problem.intervals)
     samples, build, solve, answers, iterations, started, before = min(full, SCREEN_SAMPLES), 0.0, 0.0, [], 0, 0, None

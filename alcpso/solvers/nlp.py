@@ -1,7 +1,7 @@
 """The sparse NLP of the large-scale path: the spline as variables and rows, every limit from its family.
 
 Variables: the n durations h; per joint the knot velocities v and accelerations M (zero at both ends) and
-the two virtual knot positions; then whatever each limit family adds (``alcpso.limits``: the velocity's
+the two virtual knot positions; then whatever each limit family adds (``alcpso.task.limits``: the velocity's
 angles, the total time's running sums). Rows, per interval and joint, the spline itself:
 q_{i+1} - q_i - h v_i - h^2 (2 M_i + M_{i+1}) / 6 = 0 and v_{i+1} - v_i - h (M_i + M_{i+1}) / 2 = 0; then
 each family's rows. Every row touches one interval (or two neighbouring knots), so a sparse
@@ -17,9 +17,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import spline
-from ..problem import TimeJerkProblem
+from ..models import spline
 from ..schema import MIN_H
+from ..task.problem import TimeJerkProblem
 
 
 class Unsupported(Exception):
@@ -81,7 +81,7 @@ class Nlp:
     """
 
     def __init__(self, problem: TimeJerkProblem, margin: float, torque_samples: int | None = None):
-        from ..torques import points
+        from ..task.torques import points
 
         W = problem.waypoints
         self.torque_samples = points(W.shape[1] + 1) if torque_samples is None else int(torque_samples)

@@ -17,8 +17,8 @@ import time
 
 import numpy as np
 
-from ..problem import TimeJerkProblem
 from ..schema import PenaltySettings
+from ..task.problem import TimeJerkProblem
 from .cpso import cpso
 from .result import History, Result
 from .space import FeasibleSampler, box

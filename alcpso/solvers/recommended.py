@@ -36,8 +36,8 @@ import time
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from ..problem import TimeJerkProblem
 from ..schema import RecommendedSettings, SQPSettings
+from ..task.problem import TimeJerkProblem
 from .result import FEASIBILITY_TOL, Result, rank
 from .space import FeasibleSampler
 from .sqp import _history, run_starts
@@ -95,7 +95,7 @@ def recommended(problem: TimeJerkProblem, settings: RecommendedSettings, sqp_set
 
     Examples
     --------
-    >>> from alcpso import environment
+    >>> from alcpso.task import environment
     >>> env = environment.load()
     >>> p = TimeJerkProblem.from_environment(env, k_t=1.0)
     >>> r = recommended(p, env.recommended, env.sqp, seed=1)

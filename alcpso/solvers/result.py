@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..problem import TimeJerkProblem
+from ..task.problem import TimeJerkProblem
 
 FEASIBILITY_TOL = 1e-4  # max violation, in the constraint's own units, that still counts as feasible
 

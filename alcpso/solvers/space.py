@@ -9,8 +9,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ..problem import TimeJerkProblem
 from ..schema import MIN_H
+from ..task.problem import TimeJerkProblem
 
 
 def box(problem: TimeJerkProblem, lo_fraction: float) -> tuple[np.ndarray, np.ndarray]:

@@ -17,8 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from ..problem import TimeJerkProblem
 from ..schema import SQPSettings
+from ..task.problem import TimeJerkProblem
 from .result import FEASIBILITY_TOL, History, Result
 from .slsqp import minimize_many
 from .space import box, scale_range, uniform_on_simplex

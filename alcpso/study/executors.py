@@ -13,7 +13,7 @@ import math
 import os
 from typing import Any
 
-from ..errors import InputError
+from ..base.errors import InputError
 from .jobs import error_row
 
 CONNECT_TIMEOUT_S = 10.0      # a scheduler address that does not answer within this is an input error

@@ -15,10 +15,10 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from ..environment import check_k_t
-from ..errors import InputError
-from ..files import check_count
+from ..base.errors import InputError
+from ..base.memory import check_count
 from ..schema import Environment
+from ..task.environment import check_k_t
 
 # A record's keys, in the order of the columns of robustness' frame.
 RECORD = ("method", "k_t", "seed", "objective", "total_time", "jerk_integral", "max_violation", "feasible",
@@ -43,8 +43,8 @@ def run(env: Environment, method: str, k_t: float, seed: int | None) -> dict[str
     Everything but ``wall_s`` is a pure function of the arguments (same seed, same bits), which is
     what lets a study run in any order, in any process.
     """
-    from ..problem import TimeJerkProblem
     from ..solvers import solve
+    from ..task.problem import TimeJerkProblem
 
     record = solve(TimeJerkProblem.from_environment(env, k_t=k_t), method, env, seed=seed).record()
     # the run is named by what was asked: a deterministic solver's Result has no seed
@@ -165,8 +165,8 @@ def execute(env: Environment, job: Job) -> dict[str, Any]:
     """
     t0 = time.perf_counter()
     try:
-        from ..problem import TimeJerkProblem
         from ..solvers import solve
+        from ..task.problem import TimeJerkProblem
 
         r = solve(TimeJerkProblem.from_environment(env, k_t=job.k_t, alpha=job.alpha), job.method, env,
                   seed=job.seed)
@@ -236,7 +236,7 @@ def fingerprint(env: Environment) -> str:
 
     feed(env, top=True)
     if env.robot is not None and getattr(env.robot, "urdf", None):
-        from ..files import read_bytes
+        from ..base.inputs import read_bytes
 
         h.update(read_bytes(env.robot.urdf, "URDF file"))
     return h.hexdigest()[:16]

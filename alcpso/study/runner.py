@@ -11,8 +11,8 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from ..errors import InputError
-from ..files import folder_lock
+from ..base.errors import InputError
+from ..base.folders import folder_lock
 from ..schema import Environment
 from . import table as _table
 from .executors import check_scheduler, executor

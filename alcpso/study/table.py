@@ -11,7 +11,7 @@ import json
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-from ..errors import InputError
+from ..base.errors import InputError
 from .jobs import RECORD, one_line
 
 # The study table's columns (runs.parquet and runs.csv alike); KEY names a run (``resume`` skips it).
@@ -69,7 +69,7 @@ def check_out(out, resume: bool, out_name: str = "out", resume_name: str = "resu
     """
     if out is None:
         return None
-    from ..files import own_file
+    from ..base.folders import own_file
 
     folder = Path(out)
     if folder.exists() and not folder.is_dir():
@@ -119,7 +119,7 @@ def frame(rows: Mapping[tuple, dict], order: Sequence[tuple]):
 
 def write(folder: Path, df) -> None:
     """Both files whole: parquet first (``resume`` reads it), then the CSV."""
-    from ..files import atomic_path
+    from ..base.outputs import atomic_path
 
     with atomic_path(folder / TABLE) as tmp:
         df.to_parquet(tmp, index=False)

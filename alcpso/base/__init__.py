@@ -1,0 +1,1 @@
+"""The base layer: errors, shipped files, writing outputs whole, compiled casadi functions."""

@@ -1,0 +1,1 @@
+"""The models layer: the spline, trajectories and their samples, arms, URDF files, dynamics, Cartesian paths."""

@@ -1,0 +1,233 @@
+"""How far the tool strays from its path between the plan points.
+
+The trajectory optimisation sees only the plan points: between them the joint-space spline carries
+the tip wherever the joints' cubic interpolation puts it. Sampling the solved trajectory densely in
+time, running the forward kinematics and measuring each tip's distance from the desired curve (the
+shortest distance to the curve, not to the point the time law would have reached) gives the number a
+user of a real arm needs: the worst and the RMS deviation, and where the worst one happens.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..models import paths, robot
+
+DEFAULT_RATE_HZ = 1000.0
+
+
+@dataclass(frozen=True)
+class Deviation:
+    """The tip's distance from the desired path along a trajectory sampled at ``rate_hz``.
+
+    ``rms_mm`` is the root mean square over the equally spaced samples (a time average); ``t_max_s``,
+    ``tip_max_mm`` and ``between`` say where the worst sample is: its time, the tip there, and the
+    plan points (1-based) it lies between.
+    """
+
+    max_mm: float
+    rms_mm: float
+    t_max_s: float
+    tip_max_mm: tuple[float, ...]
+    between: tuple[int, int]
+    rate_hz: float
+    times: np.ndarray        # (T,) s
+    distance_mm: np.ndarray  # (T,)
+    tip_mm: np.ndarray       # (T, dimension)
+
+    def summary(self) -> dict[str, float]:
+        """What ``alcpso solve --json`` reports as ``path_deviation_mm``."""
+        return {"max": self.max_mm, "rms": self.rms_mm}
+
+
+def plan_point_times(trajectory) -> np.ndarray:
+    """The times the trajectory passes its plan points: every knot but the two virtual ones.
+
+    Parameters
+    ----------
+    trajectory : alcpso.models.trajectory.Trajectory
+
+    Returns
+    -------
+    numpy.ndarray (plan points,), s
+
+    Examples
+    --------
+    >>> from alcpso.task import environment, problem
+    >>> prob = problem.TimeJerkProblem.from_environment(environment.load())
+    >>> plan_point_times(prob.trajectory(prob.uniform_start())).tolist()
+    [0.0, 15.0, 22.5, 30.0, 37.5, 45.0, 60.0]
+    """
+    t = np.asarray(trajectory.knot_times)
+    keep = np.ones(t.size, dtype=bool)
+    keep[[1, t.size - 2]] = False
+    return t[keep]
+
+
+def path_deviation(trajectory, arm, path, *, rate_hz: float = DEFAULT_RATE_HZ) -> Deviation:
+    """Sample ``trajectory`` at ``rate_hz`` and measure the tip's distance from ``path``.
+
+    Parameters
+    ----------
+    trajectory : alcpso.models.trajectory.Trajectory
+        Joint positions in degrees.
+    arm : PlanarArm, DHArm or URDFArm
+        Any model of ``alcpso.models.robot`` (its ``forward`` takes radians, gives mm).
+    path : a path of ``alcpso.models.paths``
+        Anything with ``distance(points)`` in mm.
+    rate_hz : float
+        Samples per second (the end of the trajectory is always included).
+
+    Returns
+    -------
+    Deviation
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from alcpso.models import robot, paths
+    >>> from alcpso.task import accuracy, environment, problem
+    >>> env = environment.load()
+    >>> prob = problem.TimeJerkProblem.from_environment(env)
+    >>> traj = prob.trajectory(prob.uniform_start())
+    >>> d = accuracy.path_deviation(traj, robot.from_environment(env.robot), paths.from_environment(env.path))
+    >>> d.max_mm > d.rms_mm > 0
+    True
+    """
+    times, samples = trajectory.sample(rate_hz)
+    tip = arm.forward(np.deg2rad(samples["position"]))
+    dist = np.asarray(path.distance(tip), dtype=float)
+    k = int(np.argmax(dist))
+    plan_t = plan_point_times(trajectory)
+    seg = int(np.clip(np.searchsorted(plan_t, times[k], side="right"), 1, plan_t.size - 1))
+    return Deviation(max_mm=float(dist[k]), rms_mm=float(np.sqrt(np.mean(dist ** 2))), t_max_s=float(times[k]),
+                     tip_max_mm=tuple(float(v) for v in tip[k]), between=(seg, seg + 1), rate_hz=float(rate_hz),
+                     times=times, distance_mm=dist, tip_mm=tip)
+
+
+def from_environment(env, trajectory, *, rate_hz: float = DEFAULT_RATE_HZ) -> Deviation | None:
+    """The path deviation of ``trajectory`` for an environment's robot and path; None without them.
+
+    Parameters
+    ----------
+    env : alcpso.schema.Environment
+    trajectory : alcpso.models.trajectory.Trajectory
+    rate_hz : float
+
+    Returns
+    -------
+    Deviation or None
+
+    Examples
+    --------
+    >>> from alcpso.task import accuracy, environment, problem
+    >>> env = environment.load()
+    >>> prob = problem.TimeJerkProblem.from_environment(env)
+    >>> accuracy.from_environment(env, prob.trajectory(prob.uniform_start())).max_mm > 0
+    True
+    """
+    if env.robot is None or env.path is None:
+        return None
+    arm = robot.from_environment(env.robot)
+    start_tip = arm.forward(np.deg2rad(np.asarray(env.robot.start_deg)))
+    return path_deviation(trajectory, arm, paths.from_environment(env.path, start_tip), rate_hz=rate_hz)
+
+
+@dataclass(frozen=True)
+class OrientationDeviation:
+    """How far the tool's orientation strays from the orientation held (``[ik] task = "pose"``),
+    sampled at ``rate_hz``: the angle of the rotation from the held orientation to the tool's, degrees."""
+
+    max_deg: float
+    rms_deg: float
+    t_max_s: float
+    between: tuple[int, int]
+    rate_hz: float
+    times: np.ndarray       # (T,) s
+    angle_deg: np.ndarray   # (T,)
+
+    def summary(self) -> dict[str, float]:
+        """What ``alcpso solve --json`` reports as ``orientation_deviation_deg``."""
+        return {"max": self.max_deg, "rms": self.rms_deg}
+
+
+def rotation_angle_deg(R, R_d) -> np.ndarray:
+    """The angle (...,) in degrees of the rotation taking R_d to R: 3 x 3 matrices, or planar angles
+    (..., 1) in radians (the difference, wrapped to [0, 180])."""
+    R, R_d = np.asarray(R, dtype=float), np.asarray(R_d, dtype=float)
+    if R.shape[-1] == 1:
+        return np.abs(np.rad2deg(np.angle(np.exp(1j * (R[..., 0] - R_d[..., 0])))))
+    # atan2 of |skew part| and trace - 1 keeps the small angles accurate (arccos loses them)
+    M = R @ np.swapaxes(R_d, -1, -2)
+    w = np.stack([M[..., 2, 1] - M[..., 1, 2], M[..., 0, 2] - M[..., 2, 0], M[..., 1, 0] - M[..., 0, 1]], axis=-1)
+    return np.rad2deg(np.arctan2(np.linalg.norm(w, axis=-1), np.trace(M, axis1=-2, axis2=-1) - 1.0))
+
+
+def orientation_deviation(trajectory, arm, held_deg, *, rate_hz: float = DEFAULT_RATE_HZ) -> OrientationDeviation:
+    """Sample ``trajectory`` at ``rate_hz`` and measure the tool's rotation from the orientation at
+    the configuration ``held_deg`` (the IK's start: what ``task = "pose"`` holds).
+
+    Parameters
+    ----------
+    trajectory : alcpso.models.trajectory.Trajectory
+    arm : PlanarArm, DHArm or URDFArm
+    held_deg : array_like (joints,)
+        The configuration whose tool orientation is held, degrees (the first plan point).
+    rate_hz : float
+
+    Returns
+    -------
+    OrientationDeviation
+
+    Examples
+    --------
+    >>> from alcpso.models import robot
+    >>> from alcpso.task import environment, problem
+    >>> env = environment.load()
+    >>> prob = problem.TimeJerkProblem.from_environment(env)
+    >>> d = orientation_deviation(prob.trajectory(prob.uniform_start()), robot.from_environment(env.robot),
+    ...                           prob.waypoints[:, 0])
+    >>> d.max_deg > 0
+    True
+    """
+    times, samples = trajectory.sample(rate_hz)
+    R_d = arm.orientation(np.deg2rad(np.asarray(held_deg, dtype=float)))
+    angle = rotation_angle_deg(arm.orientation(np.deg2rad(samples["position"])), R_d)
+    k = int(np.argmax(angle))
+    plan_t = plan_point_times(trajectory)
+    seg = int(np.clip(np.searchsorted(plan_t, times[k], side="right"), 1, plan_t.size - 1))
+    return OrientationDeviation(max_deg=float(angle[k]), rms_deg=float(np.sqrt(np.mean(angle ** 2))),
+                                t_max_s=float(times[k]), between=(seg, seg + 1), rate_hz=float(rate_hz),
+                                times=times, angle_deg=angle)
+
+
+def orientation_from_environment(env, problem, h=None, *, rate_hz: float = DEFAULT_RATE_HZ):
+    """The orientation deviation of ``problem``'s trajectory at ``h`` when ``[ik] task = "pose"``
+    holds the tool's orientation along a path; None otherwise.
+
+    Parameters
+    ----------
+    env : alcpso.schema.Environment
+    problem : alcpso.task.problem.TimeJerkProblem
+    h : array_like, optional
+        Default: the problem's uniform start.
+    rate_hz : float
+
+    Returns
+    -------
+    OrientationDeviation or None
+
+    Examples
+    --------
+    >>> from alcpso.task import environment, problem
+    >>> env = environment.load()
+    >>> orientation_from_environment(env, problem.TimeJerkProblem.from_environment(env)) is None
+    True
+    """
+    if env.robot is None or env.path is None or env.ik.task != "pose" or env.waypoints.source != "ik":
+        return None
+    h = problem.uniform_start() if h is None else h
+    return orientation_deviation(problem.trajectory(h), robot.from_environment(env.robot), problem.waypoints[:, 0],
+                                 rate_hz=rate_hz)
