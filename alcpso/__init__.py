@@ -6,10 +6,11 @@ Data flows one way: environment -> robot & path -> plan points -> problem -> sol
 from .base.errors import AlcpsoError, InputError, NotebookFailed
 from .models.trajectory import Trajectory
 from .schema import Environment
+from .solvers import Result, solve
 from .task.environment import load
 from .task.problem import Evaluation, TimeJerkProblem
 
 __version__ = "0.1.0"
 
-__all__ = ["AlcpsoError", "Environment", "Evaluation", "InputError", "NotebookFailed", "TimeJerkProblem",
-           "Trajectory", "load", "__version__"]
+__all__ = ["AlcpsoError", "Environment", "Evaluation", "InputError", "NotebookFailed", "Result", "TimeJerkProblem",
+           "Trajectory", "load", "solve", "__version__"]

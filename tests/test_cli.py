@@ -81,3 +81,15 @@ def test_bad_environment_files(cli, tmp_path, edit, match):
     code, out, err = cli("evaluate", "--env", f, "--h", "1,1,1")
     assert code == 2 and match in err and "Traceback" not in err
     assert len(err.strip().splitlines()) == 1
+
+
+def test_solve_json_holds_every_key_of_the_record(cli):
+    import alcpso
+
+    code, out, err = cli("solve", "--method", "sqp", "--kt", "0.5", "--json")
+    assert code == 0, err
+    got = json.loads(out)
+    env = alcpso.load()
+    record = alcpso.solve(alcpso.TimeJerkProblem.from_environment(env, k_t=0.5), "sqp", env).record()
+    assert set(record) <= set(got), set(record) - set(got)
+    assert {k: got[k] for k in record if k != "wall_s"} == {k: v for k, v in record.items() if k != "wall_s"}

@@ -8,7 +8,7 @@ import pytest
 
 from alcpso.base.errors import InputError
 from alcpso.schema import Limits
-from alcpso.solvers import FEASIBILITY_TOL, solve
+from alcpso.solvers import FEASIBILITY_TOL, METHODS, solve
 from alcpso.solvers.alcpso import alcpso, augmented_lagrange, lagrangian
 from alcpso.solvers.cpso import constriction, cpso
 from alcpso.solvers.penalty import barrier, interior_penalty
@@ -238,10 +238,36 @@ def test_interior_penalty_on_another_arm(env):
     assert r.feasible and "no strictly feasible" not in r.message
 
 
-@pytest.mark.parametrize("method", ["alcpso", "penalty", "sqp", "multistart"])
+@pytest.mark.parametrize("method", METHODS)
 def test_solve_dispatches_every_method(env, method):
     e = env.with_changes(alcpso=small(env.alcpso, k_max=10, nu_max=2),
                          penalty=small(env.penalty, k_max=10, nu_max=2), sqp=small(env.sqp, starts=2))
     r = solve(paper(env, 0.5), method, e, seed=1)
     assert r.method == method and r.h.shape == (8,) and r.nfev > 0
     assert set(r.record()) >= {"method", "k_t", "alpha", "seed", "h", "objective", "feasible", "nit", "nfev", "wall_s"}
+
+
+def test_options_change_the_methods_settings_as_the_environment_would(env):
+    p = paper(env, 0.5)
+    by_env = solve(p, "multistart", env.with_changes(sqp=small(env.sqp, starts=2)), seed=3)
+    by_dict = solve(p, "multistart", env, seed=3, options={"starts": 2})
+    by_object = solve(p, "multistart", seed=3, options=small(env.sqp, starts=2))
+    assert by_env.record() | {"wall_s": 0} == by_dict.record() | {"wall_s": 0} == by_object.record() | {"wall_s": 0}
+    with pytest.raises(InputError, match=r"^options: .*\[sqp\].*'start'"):
+        solve(p, "sqp", options={"start": 2})
+    with pytest.raises(InputError, match=r"^options: .*starts"):
+        solve(p, "sqp", options={"starts": -1})
+    with pytest.raises(InputError, match="options: the settings of 'sqp' are a SQPSettings"):
+        solve(p, "sqp", options=env.alcpso)
+
+
+def test_a_result_answers_to_scipys_names(env):
+    import alcpso
+
+    r = alcpso.solve(paper(env, 0.5), "sqp", env)
+    assert isinstance(r, alcpso.Result)
+    assert r.x is r.h and r.fun == r.objective and r.success is r.feasible is True and r.status == 0
+    assert (r.nit, r.nfev, r.message) == (r.record()["nit"], r.record()["nfev"], r.record()["message"])
+    tight = paper(env.with_changes(limits=replace(env.limits, total_time_s=1.0)), 0.5)
+    bad = alcpso.solve(tight, "sqp", env)
+    assert (bad.success, bad.status) == (False, 1) and "no feasible point" in bad.message

@@ -166,7 +166,7 @@ def _run(args) -> int:
         deviation = path_deviation(env, prob.trajectory(result.h))
         orientation = orientation_from_environment(env, prob, result.h)
     if args.json:
-        out = {("kt" if k == "k_t" else k): v for k, v in result.record().items() if k != "message"}
+        out = result.record()
         if deviation is not None:
             out["path_deviation_mm"] = deviation.summary()
         if orientation is not None:

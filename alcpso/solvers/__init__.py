@@ -7,19 +7,20 @@ from __future__ import annotations
 
 from ..base.errors import InputError
 from ..schema import Environment
-from ..task.environment import check_seed, load
+from ..task.environment import check_seed, load, settings_with
 from ..task.problem import TimeJerkProblem
 from .result import FEASIBILITY_TOL, History, Result
 
 # "recommended" (the default) is this package's choice for any task; "alcpso" is the paper's algorithm.
 METHODS = ("recommended", "alcpso", "penalty", "sqp", "multistart")
 DEFAULT_METHOD = "recommended"
+SECTION = {"recommended": "recommended", "alcpso": "alcpso", "penalty": "penalty", "sqp": "sqp", "multistart": "sqp"}
 
 __all__ = ["DEFAULT_METHOD", "METHODS", "FEASIBILITY_TOL", "History", "Result", "solve"]
 
 
 def solve(problem: TimeJerkProblem, method: str | None = None, env: Environment | None = None,
-          seed: int | None = None, x0=None) -> Result:
+          seed: int | None = None, x0=None, *, options=None) -> Result:
     """Run ``method`` with the settings of ``env``; the run is a pure function of problem, settings and seed.
 
     Parameters
@@ -32,6 +33,10 @@ def solve(problem: TimeJerkProblem, method: str | None = None, env: Environment 
         algorithm with its ``[alcpso]`` settings.
     env : Environment, optional
         Where the solver settings come from (default: the embedded environment).
+    options : settings or dict, optional
+        The method's settings, as ``minimize(..., options=)`` takes them: its section's object
+        (``schema.SQPSettings`` for "sqp" and "multistart", ``ALCPSOSettings``, ``PenaltySettings``,
+        ``RecommendedSettings``), or a dict of that section's keys to change (checked as a file's are).
     seed : int, optional
         A whole number >= 0 that fixes every random choice (default: ``env.seeds.default``).
     x0 : array_like (n,), optional
@@ -41,16 +46,19 @@ def solve(problem: TimeJerkProblem, method: str | None = None, env: Environment 
     Returns
     -------
     Result
-        h, objective, constraint values, feasibility, iterations, evaluations, wall time and history.
+        h, objective, constraint values, feasibility, iterations, evaluations, wall time and history;
+        also under scipy's names (``x``, ``fun``, ``success``, ``status``, ``message``, ``nit``, ``nfev``).
 
     Examples
     --------
     >>> import alcpso
-    >>> from alcpso.solvers import solve
     >>> env = alcpso.load()
-    >>> r = solve(alcpso.TimeJerkProblem.from_environment(env, k_t=0.5), "sqp", env)
-    >>> r.feasible, round(r.objective, 2)
+    >>> r = alcpso.solve(alcpso.TimeJerkProblem.from_environment(env, k_t=0.5), "sqp", env)
+    >>> r.success, round(r.fun, 2)
     (True, 81.58)
+    >>> r = alcpso.solve(alcpso.TimeJerkProblem.from_environment(env, k_t=0.5), "sqp", options={"starts": 1})
+    >>> r.success, r.nit > 0
+    (True, True)
     """
     env = load() if env is None else env
     if not isinstance(env, Environment):
@@ -58,6 +66,16 @@ def solve(problem: TimeJerkProblem, method: str | None = None, env: Environment 
                          f"got {type(env).__name__} {env!r:.60}")
     method = DEFAULT_METHOD if method is None else method
     seed = env.seeds.default if seed is None else check_seed(seed)
+    if method not in METHODS:
+        raise InputError(f"unknown method {method!r} (choose one of {', '.join(METHODS)})")
+    if options is not None:
+        section = SECTION[method]
+        if isinstance(options, dict):
+            options = settings_with(env, section, options, "options")
+        elif type(options) is not type(getattr(env, section)):
+            raise InputError(f"options: the settings of {method!r} are a {type(getattr(env, section)).__name__} "
+                             f"or a dict of its keys, got {type(options).__name__}")
+        env = env.with_changes(**{section: options})
     _check_memory(problem, method, env)
     if x0 is not None and method not in ("recommended", "sqp"):
         raise InputError(f"x0 (a warm start) is taken by the methods recommended and sqp, not {method!r}")
@@ -73,10 +91,8 @@ def solve(problem: TimeJerkProblem, method: str | None = None, env: Environment 
     if method == "sqp":
         from .sqp import sqp
         return sqp(problem, env.sqp, x0=x0)
-    if method == "multistart":
-        from .sqp import multistart
-        return multistart(problem, env.sqp, seed=seed)
-    raise InputError(f"unknown method {method!r} (choose one of {', '.join(METHODS)})")
+    from .sqp import multistart
+    return multistart(problem, env.sqp, seed=seed)
 
 
 def _check_memory(problem: TimeJerkProblem, method: str, env: Environment) -> None:

@@ -77,6 +77,11 @@ class Result:
         Names of the entries of ``g``.
     energy : float or None
         The integral of the summed squared joint torques, N² m² s, when the problem has dynamics.
+
+    Under scipy's names (``scipy.optimize.OptimizeResult``), for code written against ``minimize``:
+    ``x`` is ``h``, ``fun`` is ``objective``, ``success`` is ``feasible``, ``status`` is 0 when
+    feasible and 1 when the best point found violates a limit; ``message``, ``nit`` and ``nfev`` are
+    the fields above.
     """
 
     method: str
@@ -97,6 +102,22 @@ class Result:
     history: History = field(default_factory=History)
     constraint_names: tuple[str, ...] = ()
     energy: float | None = None      # integral of the summed squared torques, N² m² s (with dynamics)
+
+    @property
+    def x(self) -> np.ndarray:
+        return self.h
+
+    @property
+    def fun(self) -> float:
+        return self.objective
+
+    @property
+    def success(self) -> bool:
+        return self.feasible
+
+    @property
+    def status(self) -> int:
+        return 0 if self.feasible else 1
 
     @classmethod
     def at(cls, problem: TimeJerkProblem, h, *, method: str, nit: int, nfev: int, wall_s: float,

@@ -172,6 +172,21 @@ def _read(path: FilePath) -> dict[str, Any]:
         raise InputError(f"{path}: not UTF-8 text (byte {e.start}); an environment file is TOML") from None
 
 
+def settings_with(env: Environment, section: str, changes: dict[str, Any], where: str = "options"):
+    """``env``'s settings section ``section`` with ``changes`` on top, checked as a file's would be.
+
+    What ``solve(..., options={...})`` uses: a bad key or value is the same one line, naming ``where``.
+    """
+    cls = _SETTINGS[section]
+    if not isinstance(changes, dict):
+        raise InputError(f"{where}: must map [{section}] keys to values, got {type(changes).__name__}")
+    check_keys(where, section, changes, cls)
+    current = getattr(env, section)
+    built = _build(where, section, {**{f.name: getattr(current, f.name) for f in fields(cls)}, **changes}, cls)
+    _check_settings(where, {**{n: getattr(env, n) for n in _SETTINGS}, section: built})
+    return built
+
+
 def _build(where: str, section: str, table: dict[str, Any], cls: type):
     """A settings section: each value checked by the rule its schema field declares."""
     need(where, section, table, cls)
