@@ -161,26 +161,28 @@ def test_record_result_leaves_out_the_wall_time(problem, env, tmp_path):
     assert "sqp" in text and "wall" not in text
 
 
-def test_show_without_the_notebook_extra_says_how_to_open(written, tmp_path, monkeypatch, capsys):
+def test_show_without_the_notebook_extra_says_how_to_open(written, tmp_path, monkeypatch, capsys, caplog):
     monkeypatch.setitem(sys.modules, "rerun_notebook", None)          # `import rerun_notebook` fails
+    caplog.set_level("INFO", logger="alcpso")
     assert recording.show(written, name="recordings/initial.rrd") is None
-    out = capsys.readouterr().out
-    assert out.count("\n") == 1 and "rerun recordings/initial.rrd" in out
-    assert 'pip install "rerun-sdk[notebook]"' in out
+    assert capsys.readouterr().out == ""                              # the library prints nothing
+    [line] = caplog.messages
+    assert "rerun recordings/initial.rrd" in line and 'pip install "rerun-sdk[notebook]"' in line
     recording.show(written)                                            # named by its path by default
-    assert f"rerun {written}" in capsys.readouterr().out
+    assert f"rerun {written}" in caplog.messages[-1]
     with pytest.raises(FileNotFoundError):
         recording.show(tmp_path / "missing.rrd")
 
 
-def test_show_with_the_notebook_extra_feeds_a_viewer(written, tmp_path, monkeypatch, capsys):
+def test_show_with_the_notebook_extra_feeds_a_viewer(written, tmp_path, monkeypatch, capsys, caplog):
     pytest.importorskip("rerun_notebook", reason="rerun's notebook extra is not installed")
     import IPython
     from rerun.chunk import RrdReader
     from rerun.notebook import Viewer
 
+    caplog.set_level("INFO", logger="alcpso")
     assert recording.show(written, name="r.rrd") is None                # no kernel: the line, no pip hint
-    assert capsys.readouterr().out == "open r.rrd with: rerun r.rrd\n"
+    assert caplog.messages == ["open r.rrd with: rerun r.rrd"]
     kernel = types.SimpleNamespace(kernel=object())                   # as in a kernel, no frontend
     monkeypatch.setattr(IPython, "get_ipython", lambda: kernel)
     shown = []

@@ -13,7 +13,7 @@ import sys
 
 from ..base.errors import InputError
 from . import evaluate, ik, pareto, reproduce, solve, study
-from .common import EXIT_INFEASIBLE, EXIT_INPUT, EXIT_INTERRUPTED, EXIT_OK, Parser
+from .common import EXIT_INFEASIBLE, EXIT_INPUT, EXIT_INTERRUPTED, EXIT_OK, Parser, show_progress
 
 COMMANDS = (ik, evaluate, solve, pareto, reproduce, study)
 
@@ -32,6 +32,7 @@ def build_parser() -> Parser:
 def main(argv: list[str] | None = None) -> int:
     """Run one command; its exit code (0 ok, 2 bad input, 3 infeasible, 130 interrupted)."""
     args = None
+    show_progress()
     try:
         args = build_parser().parse_args(argv)
         return args.func(args)

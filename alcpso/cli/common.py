@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import logging
 import math
 import re
 import sys
@@ -138,3 +139,22 @@ def to_json(data) -> str:
             return [clean(x) for x in v]
         return v
     return json.dumps(clean(data), allow_nan=False)
+
+
+class _Stderr(logging.Handler):
+    """A progress line on whatever ``sys.stderr`` is when it is told (a test may have swapped it)."""
+
+    def emit(self, record: logging.LogRecord) -> None:
+        try:
+            sys.stderr.write(self.format(record) + "\n")
+            sys.stderr.flush()
+        except Exception:  # noqa: BLE001 - logging's own rule: a handler never raises
+            self.handleError(record)
+
+
+def show_progress() -> None:
+    """The library's progress lines (``alcpso`` logger, INFO) on stderr, one line each."""
+    log = logging.getLogger("alcpso")
+    if not any(isinstance(h, _Stderr) for h in log.handlers):
+        log.addHandler(_Stderr())
+    log.setLevel(logging.INFO)

@@ -17,7 +17,6 @@ a Dask client's ``map``) runs the front.
 from __future__ import annotations
 
 import builtins
-import sys
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import replace
@@ -26,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from ..base.errors import InputError
+from ..base.progress import reporter
 from ..schema import Environment
 from ..solvers import METHODS, solve
 from ..solvers.result import Result, rank
@@ -313,7 +313,7 @@ def front(env: Environment, points: int = DEFAULT_POINTS, method: str = "sqp", m
         if s not in SCHEMES:
             raise InputError(f"scheme {s!r} is not one of {', '.join(SCHEMES)}")
     seed = env.seeds.default if seed is None else check_seed(seed, "seed")
-    say = progress or (lambda line: print(line, file=sys.stderr, flush=True))
+    say = reporter(progress, __name__)
     if map is None:
         with processes() as pmap:
             return front(env, points, method, pmap, seed, schemes, say, anchor_records)

@@ -8,6 +8,7 @@ below are the notebooks' one way to reach them. pandas and matplotlib are import
 functions, so ``import alcpso`` stays light.
 """
 
+from . import progress as progress
 from .figures import (
     ORDER_LABELS,
     PAPER_FIGURES,

@@ -8,7 +8,6 @@ matplotlib and pandas are imported inside the functions (``import alcpso`` stays
 from __future__ import annotations
 
 import builtins
-import sys
 import time
 from collections.abc import Callable, Mapping
 from typing import Any
@@ -16,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from ..base.errors import InputError
+from ..base.progress import reporter
 from ..pareto import (
     DEFAULT_POINTS,
     PARETO_EXTRA,
@@ -175,7 +175,7 @@ def compare(tasks: Mapping[str, Environment], points: int = DEFAULT_POINTS, meth
     >>> list(out["paper"]["quality"].index)
     ['ours']
     """
-    say = progress or (lambda line: print(line, file=sys.stderr, flush=True))
+    say = reporter(progress, __name__)
     out: dict[str, dict[str, Any]] = {}
     for name, env in tasks.items():
         s = env.seeds.default if seed is None else int(seed)

@@ -25,6 +25,7 @@ from pathlib import Path
 from ..base import resources
 from ..base.errors import InputError, NotebookFailed
 from ..base.folders import folder_lock
+from ..base.progress import reporter
 from .staging import (
     _check_free,
     _copy,
@@ -160,7 +161,7 @@ def run(out: str | Path = "reports", only: str | None = None, budget: str = "ful
     >>> from alcpso import reproduce
     >>> reproduce.run("/tmp/alcpso-reports", only="02", budget="quick")   # doctest: +SKIP
     """
-    log = log or (lambda line: print(line, flush=True))
+    log = reporter(log, __name__)
     notebook_dir = Path(notebook_dir or NOTEBOOK_DIR)
     name = {**NAMES, **(names or {})}["out"]
     jobs = plan(env_path, budget, only, notebook_dir, names)

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
-import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from ..base.memory import check_bytes
+from ..base.progress import reporter
 from ..schema import MIN_H
 from ..task.problem import TimeJerkProblem
 from .nlp import Nlp, Unsupported
@@ -303,6 +303,7 @@ def run(problem: TimeJerkProblem, margin: float = 1e-9, tol: float = 1e-7, max_i
     (True, 79.7703)
     """
     check_memory(problem.intervals, problem.joints)
+    say = reporter(say, __name__)
     t0 = time.perf_counter()
     state = {"it": 0, "last": t0}
 
@@ -368,6 +369,3 @@ def sampled_peak(problem: TimeJerkProblem, g: np.ndarray) -> float:
 
 
 
-def stderr_line(line: str) -> None:
-    """The default progress sink: one line on stderr."""
-    print(line, file=sys.stderr, flush=True)

@@ -36,6 +36,7 @@ import time
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from ..base.progress import reporter
 from ..schema import RecommendedSettings, SQPSettings
 from ..task.problem import TimeJerkProblem
 from .result import FEASIBILITY_TOL, Result, rank
@@ -107,7 +108,7 @@ def recommended(problem: TimeJerkProblem, settings: RecommendedSettings, sqp_set
     from . import largescale
 
     if problem.intervals >= settings.large_intervals or (problem.dynamics is not None and largescale.available()):
-        say = largescale.stderr_line if say is None else say
+        say = reporter(say, __name__)
         if largescale.available():
             a = largescale.run(problem, tol=settings.large_tol, max_iter=settings.large_max_iter, say=say)
             if a.max_violation <= STRICT:

@@ -17,13 +17,13 @@ the same rule, applied to the worst interval): the baseline the benchmark compar
 from __future__ import annotations
 
 import math
-import sys
 import time
 from dataclasses import dataclass, replace
 
 import numpy as np
 
 from ..base.errors import InputError
+from ..base.progress import reporter
 from ..task import accuracy, waypoints
 from ..task.problem import TimeJerkProblem
 
@@ -88,11 +88,11 @@ class Refinement:
         return text
 
 
-def _progress(r: Round, target: float | None) -> None:
+def _line(r: Round, target: float | None) -> str:
     goal = f" (D = {target:g} mm)" if target is not None else ""
     ori = f", orientation {r.orientation_max_deg:.3g} deg" if r.orientation_max_deg is not None else ""
-    print(f"alcpso tolerance: {r.plan_points} plan points, max deviation {r.max_mm:.4g} mm{goal}{ori}, "
-          f"total time {r.total_time_s:.4g} s, {r.wall_s:.2f} s", file=sys.stderr, flush=True)
+    return (f"alcpso tolerance: {r.plan_points} plan points, max deviation {r.max_mm:.4g} mm{goal}{ori}, "
+            f"total time {r.total_time_s:.4g} s, {r.wall_s:.2f} s")
 
 
 def interval_excess(trajectory, times, values, limit: float) -> np.ndarray:
@@ -144,7 +144,7 @@ def warm_start(h: np.ndarray, old_u: np.ndarray, new_u: np.ndarray) -> np.ndarra
 
 def refine(env, *, k_t: float | None = None, alpha: float | None = None, method: str | None = None,
            seed: int | None = None, placement: str = "adaptive", rate_hz: float = accuracy.DEFAULT_RATE_HZ,
-           progress=_progress) -> Refinement:
+           progress=None) -> Refinement:
     """Solve with plan points added until the tool is within ``[path] deviation_mm`` (and the tool's
     orientation within ``orientation_deviation_deg``, if given) or ``max_plan_points`` is reached.
 
@@ -161,8 +161,8 @@ def refine(env, *, k_t: float | None = None, alpha: float | None = None, method:
         ``"adaptive"`` (where the tool strays) or ``"uniform"`` (equally spaced, the baseline).
     rate_hz : float
         Sampling rate of the deviation, Hz.
-    progress : callable(Round, D) or None
-        Called after every round (default: a line on stderr).
+    progress : callable(str), optional
+        Told a line after every round (default: this module's logger, ``base.progress``).
 
     Returns
     -------
@@ -179,6 +179,7 @@ def refine(env, *, k_t: float | None = None, alpha: float | None = None, method:
     """
     from . import solve
 
+    say = reporter(progress, __name__)
     t0 = time.perf_counter()
     path = env.path
     D, A = path.deviation_mm, path.orientation_deviation_deg
@@ -214,8 +215,7 @@ def refine(env, *, k_t: float | None = None, alpha: float | None = None, method:
         now = time.perf_counter()
         rounds.append(Round(u.size, dev.max_mm, None if ori is None else ori.max_deg, result.total_time, now - mark))
         mark = now
-        if progress is not None:
-            progress(rounds[-1], D)
+        say(_line(rounds[-1], D))
         met = bool(excess.max() <= 1.0)
         if met or u.size >= budget:
             return Refinement(met, replace(env, path=replace(path, plan_points=int(u.size))), prob, result, dev,

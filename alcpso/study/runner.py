@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import contextlib
 import math
-import sys
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
@@ -13,6 +12,7 @@ from typing import Any
 
 from ..base.errors import InputError
 from ..base.folders import folder_lock
+from ..base.progress import reporter
 from ..schema import Environment
 from . import table as _table
 from .executors import check_scheduler, executor
@@ -70,7 +70,7 @@ def study(tasks: Mapping[str, Environment], methods: Sequence[str], k_ts: Sequen
     (['paper'], True, '')
     """
     n = _names(names)
-    say = progress or (lambda line: print(line, file=sys.stderr, flush=True))
+    say = reporter(progress, __name__)
     jobs = grid(tasks, methods, k_ts, seeds, alpha, known, n)
     runner = execute if runner is None else runner
     check_scheduler(scheduler, n["scheduler"])

@@ -12,7 +12,7 @@ start orientation held (``[ik] task = "pose"``).
 
 from __future__ import annotations
 
-import sys
+import logging
 import time
 
 import numpy as np
@@ -232,7 +232,7 @@ def ik_reader(arm, q0_deg, path, settings: schema.IKSettings, times, *, progress
     clock = {"evals": 0, "start": time.monotonic(), "shown": None}
     if progress is None:
         def progress(fraction: float) -> None:
-            print(f"alcpso ik: {100 * fraction:.0f}% of the path", file=sys.stderr, flush=True)
+            logging.getLogger(__name__).info(f"alcpso ik: {100 * fraction:.0f}% of the path")
 
     def tick(t: float) -> None:
         clock["evals"] += 1
