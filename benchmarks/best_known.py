@@ -33,6 +33,7 @@ from common import log
 from threadpoolctl import threadpool_limits
 
 from alcpso.base import outputs, resources
+from alcpso.solvers.result import STRICT
 from alcpso.solvers.space import FeasibleSampler, uniform_on_simplex
 from alcpso.solvers.sqp import run_starts
 from alcpso.task import problems
@@ -41,7 +42,6 @@ from alcpso.task.problem import TimeJerkProblem
 K_T = (1.0, 0.5, 0.0)
 # A best-known point must satisfy the constraints to rounding, not only to the feasibility tolerance
 # 1e-4 (which an unconverged SLSQP run can use to undercut the optimum: circle_13, K_T = 1, by 2e-6).
-STRICT = 1e-7
 FIELDS = ["task", "k_t", "objective", "total_time", "jerk_integral", "max_violation", "starts", "h"]
 
 

@@ -20,7 +20,6 @@ Usage: ``python benchmarks/robot_tasks.py [--out reports/robot_tasks.md] [--reps
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import os
 import statistics
@@ -35,12 +34,12 @@ from common import load_average, log, machine
 from alcpso import peers
 from alcpso.base import outputs
 from alcpso.solvers import solve
+from alcpso.solvers.result import STRICT
 from alcpso.task import problems
 from alcpso.task.problem import TimeJerkProblem
 from alcpso.task.waypoints import plan_points
 
 ROOT = Path(__file__).resolve().parents[1]
-STRICT = 1e-7
 CLI_TASKS = ("ur5_torque", "panda_rectangle")
 WARM_TASKS = ("paper", "zhao2022_6x6", "ur5_polyline", "random_6x25", "circle_49", "ur5_torque")
 
@@ -101,7 +100,7 @@ def toppra_ms(env, p, reps) -> float:
 
 def dense(n: int, kts, sqp_max: int, casadi_max: int) -> list[dict]:
     env = problems.task("ur5_torque")
-    env = env.with_changes(path=dataclasses.replace(env.path, plan_points=n - 1))
+    env = env.with_plan_points(n - 1)
     W = plan_points(env)
     rows = []
     for kt in kts:

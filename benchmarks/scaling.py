@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import dataclasses
 import io
 import statistics
 import sys
@@ -37,12 +36,12 @@ import alcpso
 from alcpso import peers
 from alcpso.base import outputs
 from alcpso.solvers import solve
+from alcpso.solvers.result import STRICT
 from alcpso.task import problems
 from alcpso.task.problem import TimeJerkProblem
 
 ROOT = Path(__file__).resolve().parents[1]
 CIRCLE = ROOT / "data" / "problems" / "circle_49.toml"
-STRICT = 1e-7
 SOLVERS = ("recommended", "casadi", "sqp", "alcpso")
 
 
@@ -50,7 +49,7 @@ def task(name: str, n: int):
     """(environment, problem maker) of a task with n intervals."""
     if name == "circle":
         env = alcpso.load(CIRCLE)
-        env = env.with_changes(path=dataclasses.replace(env.path, plan_points=n - 1))
+        env = env.with_plan_points(n - 1)
     else:
         env = problems.random_task(6, n - 1, seed=1)
     return env, (lambda k_t: TimeJerkProblem.from_environment(env, k_t=k_t))

@@ -1,5 +1,6 @@
 import subprocess
 import sys
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -9,6 +10,41 @@ from alcpso.task import environment
 from alcpso.task.problem import TimeJerkProblem
 
 ROOT = Path(__file__).resolve().parents[1]
+
+# The smallest complete environment: two joints, two plan points, no robot.
+MINIMAL = """
+[waypoints]
+joints_deg = [[0.0, 12.0], [5.0, -7.0]]
+[limits]
+velocity_deg_s = [10.0, 20.0]
+acceleration_deg_s2 = 10.0
+jerk_deg_s3 = 50.0
+total_time_s = 30.0
+[objective]
+alpha = 10.0
+k_t = [0.5]
+"""
+
+# The limits and objective of a task whose plan points come from the IK (add [robot] and [path]).
+LIMITS = """
+[waypoints]
+source = "ik"
+[limits]
+velocity_deg_s = 30.0
+acceleration_deg_s2 = 30.0
+jerk_deg_s3 = 60.0
+total_time_s = 60.0
+[objective]
+alpha = 100.0
+k_t = 1.0
+"""
+
+
+def write(folder, text, name="env.toml") -> Path:
+    """An environment file ``folder/name`` holding ``text`` (dedented), for the tests that read one."""
+    p = Path(folder) / name
+    p.write_text(textwrap.dedent(text))
+    return p
 
 
 @pytest.fixture(scope="session")

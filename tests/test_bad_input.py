@@ -17,7 +17,7 @@ import alcpso.task.ik
 from alcpso import cli
 from alcpso.base.errors import InputError
 from alcpso.solvers import solve
-from tests.test_environment import MINIMAL, write
+from tests.conftest import MINIMAL, write
 
 H75 = ",".join(["7.5"] * 8)
 SOLVE = ("solve", "--method", "sqp", "--kt", "0.5")

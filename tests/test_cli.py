@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from tests.test_environment import MINIMAL, write
+from tests.conftest import MINIMAL, write
 
 H75 = ",".join(["7.5"] * 8)
 

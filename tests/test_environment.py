@@ -1,31 +1,12 @@
 """environment.toml: the embedded default, other robots, and every bad input named clearly."""
 
-import textwrap
 
 import numpy as np
 import pytest
 
 from alcpso.base.errors import InputError
 from alcpso.task import environment
-
-MINIMAL = """
-[waypoints]
-joints_deg = [[0.0, 12.0], [5.0, -7.0]]
-[limits]
-velocity_deg_s = [10.0, 20.0]
-acceleration_deg_s2 = 10.0
-jerk_deg_s3 = 50.0
-total_time_s = 30.0
-[objective]
-alpha = 10.0
-k_t = [0.5]
-"""
-
-
-def write(tmp_path, text, name="env.toml"):
-    p = tmp_path / name
-    p.write_text(textwrap.dedent(text))
-    return p
+from tests.conftest import MINIMAL, write
 
 
 def test_default_is_the_paper(env):

@@ -24,7 +24,7 @@ from alcpso import cli, reproduce
 from alcpso.base import folders, inputs, outputs
 from alcpso.base.errors import InputError
 from alcpso.task import environment
-from tests.test_robots import LIMITS, write_env
+from tests.conftest import LIMITS, write
 
 ROOT = Path(__file__).resolve().parents[1]
 ENV = ROOT / "alcpso" / "environment.toml"
@@ -84,7 +84,8 @@ def test_a_second_study_into_one_out_is_refused(tmp_path, holder):
 
 @pytest.mark.slow
 def test_two_real_studies_into_one_out_one_refused(tmp_path):
-    """Two `alcpso study` processes at once: one runs, the other refuses; the table holds one study."""
+    """Two `alcpso study` processes at once: the second is refused while the first holds the folder, and
+    writes nothing there; the first goes on to its own end (here: no scheduler answers, so no table)."""
     out = tmp_path / "cc"
     args = [sys.executable, "-m", "alcpso", "study", "--env", str(ENV), "--methods", "sqp", "--kt", "1",
             "--seeds", "2", "--out", str(out), "--scheduler", "tcp://127.0.0.1:1"]   # refused after the lock
@@ -92,8 +93,10 @@ def test_two_real_studies_into_one_out_one_refused(tmp_path):
     a = subprocess.Popen(args, cwd=ROOT, stderr=subprocess.PIPE, text=True)
     time.sleep(4.0)
     b = subprocess.run(args, cwd=ROOT, capture_output=True, text=True, timeout=60)
-    a.communicate(timeout=60)
+    _, a_err = a.communicate(timeout=60)
     one_line(b.returncode, b.stderr, "another study run is writing into this folder")
+    one_line(a.returncode, a_err, "no Dask scheduler answered")
+    assert sorted(p.name for p in out.iterdir()) == [], list(out.iterdir())   # the lock file is gone too
 
 
 def test_a_second_pareto_and_reproduce_into_one_out_are_refused(tmp_path, holder, capsys):
@@ -201,7 +204,7 @@ def urdf(folder: Path, joints, links=("base", "l1", "l2", "tool")) -> str:
     body = ['<robot name="t">'] + [f'<link name="{name}"/>' for name in links]
     body += [URDF_JOINT.format(name=n, parent=p, child=c, extra=x) for n, p, c, x in joints]
     (folder / "arm.urdf").write_text("\n".join(body + ["</robot>"]))
-    return write_env(folder, '[robot]\nmodel = "urdf"\nurdf = "arm.urdf"\nbase_link = "base"\ntip_link = "tool"\n'
+    return write(folder, '[robot]\nmodel = "urdf"\nurdf = "arm.urdf"\nbase_link = "base"\ntip_link = "tool"\n'
                      'start_deg = [0, 0, 0]\n[path]\nkind = "line"\nstart_mm = [0, 0, 0]\nend_mm = [1, 0, 0]\n'
                      f'ramp_mm = 0.1\nramp_time_s = 1.0\nplan_points = 2\n{LIMITS}')
 
@@ -241,7 +244,7 @@ def test_a_huge_urdf_is_refused_quickly(tmp_path, capsys):
     links = 400_000
     body = "".join(f'<link name="l{i}"/>' for i in range(links))
     (tmp_path / "arm.urdf").write_text(f'<robot name="big"><link name="base"/><link name="tool"/>{body}</robot>')
-    env = write_env(tmp_path, '[robot]\nmodel = "urdf"\nurdf = "arm.urdf"\nbase_link = "base"\ntip_link = "tool"\n'
+    env = write(tmp_path, '[robot]\nmodel = "urdf"\nurdf = "arm.urdf"\nbase_link = "base"\ntip_link = "tool"\n'
                     'start_deg = [0]\n[path]\nkind = "line"\nstart_mm = [0, 0, 0]\nend_mm = [1, 0, 0]\n'
                     f'ramp_mm = 0.1\nramp_time_s = 1.0\nplan_points = 2\n{LIMITS}')
     one_line(*run(capsys, "ik", "--env", env)[::2], "more than 10000 links or joints")
@@ -252,7 +255,7 @@ def test_a_huge_urdf_is_refused_quickly(tmp_path, capsys):
 def test_a_urdf_with_entities_is_refused(tmp_path, capsys):
     (tmp_path / "arm.urdf").write_text('<?xml version="1.0"?><!DOCTYPE r [<!ENTITY a "aaaaaaaa">]>'
                                        '<robot name="t"><link name="base"/></robot>')
-    env = write_env(tmp_path, '[robot]\nmodel = "urdf"\nurdf = "arm.urdf"\nbase_link = "base"\n'
+    env = write(tmp_path, '[robot]\nmodel = "urdf"\nurdf = "arm.urdf"\nbase_link = "base"\n'
                     'tip_link = "base"\nstart_deg = [0]\n' + LIMITS)
     one_line(*run(capsys, "ik", "--env", env)[::2], "has a DOCTYPE or ENTITY declaration")
 
@@ -285,10 +288,10 @@ def test_huge_counts_are_refused_before_work():
 
 def test_plan_points_and_particles_are_checked_against_memory(tmp_path, capsys):
     line = (ROOT / "alcpso" / "data" / "problems" / "planar4_line.toml").read_text()
-    big = write_env(tmp_path, line.replace("plan_points = 9", "plan_points = 100000000"), "big.toml")
+    big = write(tmp_path, line.replace("plan_points = 9", "plan_points = 100000000"), "big.toml")
     one_line(*run(capsys, "ik", "--env", big)[::2], "[path] plan_points: 100000000 plan points would need")
     swarm = ENV.read_text().replace("particles = 40", "particles = 900000000", 1)
-    big = write_env(tmp_path, swarm, "swarm.toml")
+    big = write(tmp_path, swarm, "swarm.toml")
     one_line(*run(capsys, "solve", "--env", big, "--method", "alcpso", "--kt", "1")[::2],
              "[alcpso] particles: 900000000 particles would need")
 
@@ -394,7 +397,7 @@ def test_a_study_checks_each_tasks_ik_before_any_run(tmp_path):
 
     far = (ROOT / "alcpso" / "data" / "problems" / "planar4_line.toml").read_text()
     far = far.replace("end_mm = [586.078, 62.064]", "end_mm = [586.078, -3000.0]")
-    task = write_env(tmp_path, far, "far.toml")
+    task = write(tmp_path, far, "far.toml")
     with pytest.raises(InputError, match=r"--env .*far.toml: \[path\]"):
         study.command([task], "sqp", "1", 1, str(tmp_path / "s"), scheduler=None)
     assert not (tmp_path / "s").exists()

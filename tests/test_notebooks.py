@@ -393,7 +393,6 @@ def test_benchmark_suite_runs_best_known_and_success(small_run):
 def test_path_accuracy_tables_and_figures(small_run):
     """09: one row per plan-point count for the paper's circle and the spatial task; the worst deviation
     at the fewest points is the one `alcpso.task.accuracy` gives for the same count, recomputed here."""
-    from alcpso.report import accuracy as report_accuracy
     from alcpso.solvers import solve
     from alcpso.task import accuracy
 
@@ -407,7 +406,7 @@ def test_path_accuracy_tables_and_figures(small_run):
     paper_t = pd.read_csv(out / "tables" / "path_accuracy_paper_circle.csv", index_col=0)
     assert 30.0 < paper_t.at[7, "max deviation [mm]"] < 60.0       # the issue's 47 mm
     env = load(None, {"sqp": SMALL["sqp"]})
-    task = report_accuracy.with_plan_points(env, 7)
+    task = env.with_plan_points(7)
     problem = TimeJerkProblem.from_environment(task, k_t=1.0)
     result = solve(problem, "sqp", task, seed=env.seeds.default)
     d = accuracy.from_environment(task, problem.trajectory(result.h))

@@ -19,6 +19,7 @@ from alcpso.models.robot import DHArm, PlanarArm
 from alcpso.solvers import solve
 from alcpso.task import accuracy, environment, ik, waypoints
 from alcpso.task.problem import TimeJerkProblem
+from tests.conftest import LIMITS, write
 
 PROBLEMS = ("puma560_circle", "ur5_polyline", "planar4_line")
 # a 6-joint arm with every DH parameter nonzero somewhere, offsets included
@@ -63,24 +64,6 @@ def dh_as_urdf(rows, folder, name="arm.urdf") -> str:
     return str(f)
 
 
-def write_env(folder, text: str, name="env.toml") -> str:
-    f = folder / name
-    f.write_text(text)
-    return str(f)
-
-
-LIMITS = """
-[waypoints]
-source = "ik"
-[limits]
-velocity_deg_s = 30.0
-acceleration_deg_s2 = 30.0
-jerk_deg_s3 = 60.0
-total_time_s = 60.0
-[objective]
-alpha = 100.0
-k_t = 1.0
-"""
 
 
 # -- robots --------------------------------------------------------------------------------------
@@ -163,9 +146,9 @@ plan_points = 7
 additional_task = [1.0, 1.0, 0.0]
 task_weights = {{weights}}
 {LIMITS}"""
-    planar = write_env(tmp_path, f"[robot]\nlink_lengths_mm = {list(L)}\nstart_deg = {list(env.robot.start_deg)}\n"
+    planar = write(tmp_path, f"[robot]\nlink_lengths_mm = {list(L)}\nstart_deg = {list(env.robot.start_deg)}\n"
                        + common.format(center="center_mm = [3600.0, 0.0]", weights="[1.0, 1.0, 1.0]"), "planar.toml")
-    spatial = write_env(tmp_path, f'[robot]\nmodel = "urdf"\nurdf = "arm.urdf"\nbase_link = "base"\n'
+    spatial = write(tmp_path, f'[robot]\nmodel = "urdf"\nurdf = "arm.urdf"\nbase_link = "base"\n'
                         f'tip_link = "tool"\nstart_deg = {list(env.robot.start_deg)}\n'
                         + common.format(center="center_mm = [3600.0, 0.0, 0.0]\nnormal = [0.0, 0.0, 1.0]",
                                         weights="[1.0, 1.0, 1.0, 1.0]"), "urdf.toml")
@@ -425,8 +408,8 @@ def test_bad_input_is_one_line_and_exit_2(case, tmp_path, capsys):
         pytest.importorskip("pinocchio")
     (tmp_path / "broken.urdf").write_text("<robot name='x'><link name='base'></robot>")
     dh_as_urdf(((100.0, 0.0, 0.0, 0.0),) * 3, tmp_path)
-    f = write_env(tmp_path, text)
-    code = cli.main(["ik", "--env", f])
+    f = write(tmp_path, text)
+    code = cli.main(["ik", "--env", str(f)])
     err = capsys.readouterr().err
     assert code == 2, err
     assert err.startswith("alcpso: error:") and err.count("\n") == 1 and "Traceback" not in err
@@ -444,7 +427,7 @@ def test_tracking_error_above_the_tolerance_names_where(env, tmp_path, capsys):
 def test_start_is_brought_onto_the_path(tmp_path):
     """A start 50 mm off the line's start: iterated DLS puts the tip on it before integrating."""
     text = planar_text([1000.0, 800.0], [10.0, 40.0], LINE.format(a="1200, 700", b="900, 300", k=4))
-    env = environment.load(write_env(tmp_path, text))
+    env = environment.load(write(tmp_path, text))
     arm, path = waypoints.task_of(env)
     assert np.linalg.norm(arm.forward(np.deg2rad(env.robot.start_deg)) - [1200, 700]) > 40
     _, q = waypoints.path_plan_points(env)
@@ -474,7 +457,7 @@ MORE_BAD = {
 def test_more_bad_keys_are_named(case, tmp_path):
     text, match = MORE_BAD[case]
     with pytest.raises(InputError, match=None) as e:
-        environment.load(write_env(tmp_path, text))
+        environment.load(write(tmp_path, text))
     assert match in str(e.value) and "\n" not in str(e.value)
 
 
@@ -484,9 +467,9 @@ def test_urdf_without_pinocchio_names_the_extra(tmp_path, monkeypatch, capsys):
     dh_as_urdf(((100.0, 0.0, 0.0, 0.0),) * 3, tmp_path)
     text = urdf_text().replace("start_mm = [0, 0, 0]\nend_mm = [1, 0, 0]",
                                "start_mm = [300, 0, 0]\nend_mm = [250, 0, 0]")
-    f = write_env(tmp_path, text)
+    f = write(tmp_path, text)
     monkeypatch.setitem(sys.modules, "pinocchio", None)           # as if the extra were not installed
-    assert cli.main(["ik", "--env", f]) == 2
+    assert cli.main(["ik", "--env", str(f)]) == 2
     err = capsys.readouterr().err
     assert 'pip install "alcpso[robots]"' in err and err.count("\n") == 1
 

@@ -37,7 +37,6 @@ def test_plan_points_are_interpolated_and_virtual_knots_follow_boundary_conditio
     k = spline.solve(H, W)
     plan = [0, 2, 3, 4, 5, 6, 8]
     assert np.array_equal(k.q[:, :, plan], np.broadcast_to(W, (2, 3, 7)))
-    assert spline.virtual_knot_indices(7) == (1, 7)
     # zero end velocity with zero end acceleration puts the virtual knot at q_0 + M_1 h_0^2 / 6
     h0, hn = H[:, 0, None], H[:, -1, None]
     assert np.allclose(k.q[:, :, 1], W[:, 0] + k.M[:, :, 1] * h0 ** 2 / 6)

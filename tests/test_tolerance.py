@@ -13,7 +13,7 @@ from alcpso.base.errors import InputError
 from alcpso.models import paths
 from alcpso.solvers import tolerance
 from alcpso.task import accuracy, environment
-from tests.test_environment import MINIMAL, write
+from tests.conftest import MINIMAL, write
 
 ROOT = "data/problems"
 CIRCLE = f"{ROOT}/circle_13.toml"

@@ -109,11 +109,6 @@ class Knots:
         return c.transpose(3, 0, 1, 2)
 
 
-def virtual_knot_indices(plan_points: int) -> tuple[int, int]:
-    """Knot indices of the two virtual knots for ``plan_points`` plan points (n = plan_points + 1)."""
-    return 1, plan_points
-
-
 def solve(H: np.ndarray, waypoints: np.ndarray) -> Knots:
     """Solve the virtual-knot spline for every row of H.
 

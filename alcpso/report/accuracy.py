@@ -10,19 +10,12 @@ and jerk integral, so the table says what each extra plan point buys.
 from __future__ import annotations
 
 import time
-from dataclasses import replace
 
 import numpy as np
 
-from ..schema import Environment, Waypoints
+from ..schema import Environment
 from ..task import accuracy as _accuracy
-from .figures import _pyplot
-
-
-def with_plan_points(env: Environment, count: int) -> Environment:
-    """The environment's task with ``count`` plan points from the inverse kinematics."""
-    return env.with_changes(path=replace(env.path, plan_points=int(count)),
-                            waypoints=Waypoints("ik", None))
+from .figures import pyplot
 
 
 def sweep(env: Environment, counts, *, k_t: float = 1.0, method: str = "sqp",
@@ -70,7 +63,7 @@ def sweep(env: Environment, counts, *, k_t: float = 1.0, method: str = "sqp",
     rows, runs = [], {}
     for count in counts:
         t0 = time.perf_counter()
-        task = with_plan_points(env, count)
+        task = env.with_plan_points(count)
         problem = TimeJerkProblem.from_environment(task, k_t=k_t)
         result = solve(problem, method, task, seed=seed)
         trajectory = problem.trajectory(result.h)
@@ -134,7 +127,7 @@ def paths_figure(runs, title: str | None = None):
     magnified along the path, which at full scale no eye could see."""
     from ..task import waypoints
 
-    plt = _pyplot()
+    plt = pyplot()
     counts = sorted(runs)
     first = runs[counts[0]]
     arm, path = waypoints.task_of(first["env"])
@@ -179,7 +172,7 @@ def paths_figure(runs, title: str | None = None):
 def summary_figure(tables, title: str | None = None):
     """Max and RMS deviation (log-log) and total time against the number of plan points, one line
     per task: ``tables`` maps a task's name to its ``sweep`` table."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
     for i, (name, t) in enumerate(tables.items()):
         n = t.index.to_numpy()

@@ -135,9 +135,9 @@ def comparison_figure(trajectories: Mapping[str, object], limits, samples: int =
     """A row per trajectory, columns velocity, acceleration and jerk of every joint against time, with
     the limits dashed; jerk axes stop at ``jerk_span`` times the largest jerk limit (toppra's jerk is
     far beyond: the clipped peaks are written in the panel)."""
-    from .figures import _pyplot
+    from .figures import pyplot
 
-    plt = _pyplot()
+    plt = pyplot()
     names = list(trajectories)
     fig, axes = plt.subplots(len(names), 3, figsize=(13, 2.3 * len(names) + 0.6), sharex=True,
                              squeeze=False, constrained_layout=True)
@@ -180,11 +180,11 @@ def tip_figure(trajectories: Mapping[str, object], env: Environment, rate_hz: fl
     """The desired path and every trajectory's tip (the first two coordinates), and the tip's distance
     from the path against the fraction of each trajectory's duration; None without a robot and a path."""
     from ..task import accuracy
-    from .figures import _pyplot
+    from .figures import pyplot
 
     if env.robot is None or env.path is None:
         return None
-    plt = _pyplot()
+    plt = pyplot()
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(13, 5), constrained_layout=True)
     first = True
     for k, (name, traj) in enumerate(trajectories.items()):

@@ -28,7 +28,7 @@ def gap_figure(summary: Mapping[str, Any]):
     tables = [(name, df) for name, df in summary.items() if name in titles]
     if not tables:
         return None
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, len(tables), figsize=(4.4 * len(tables), 3.6), constrained_layout=True,
                              squeeze=False)
     for ax, (name, df) in zip(axes[0], tables):
@@ -57,7 +57,7 @@ def robustness_figure(runs, best_known: Mapping[float, float], paper: Mapping[st
     negative: runs that beat the best-known), so that the log scale hides nothing; infeasible runs
     are counted there too.
     """
-    plt = _pyplot()
+    plt = pyplot()
     paper = paper or {}
     methods = list(dict.fromkeys(runs["method"]))
     k_ts = sorted(set(runs["k_t"]), reverse=True)
@@ -111,7 +111,7 @@ def robustness_figure(runs, best_known: Mapping[float, float], paper: Mapping[st
     return fig
 
 
-def _pyplot():
+def pyplot():
     """pyplot, on the non-interactive Agg backend unless a notebook or the caller chose one."""
     import sys
 
@@ -138,7 +138,7 @@ def trajectory_figure(trajectory, limits, title: str | None = None, samples: int
 
     The jerk is drawn as steps because it is constant on each interval of a cubic spline.
     """
-    plt = _pyplot()
+    plt = pyplot()
     t = np.linspace(0.0, trajectory.duration, samples)
     knots = trajectory.knot_times
     n_joints = trajectory.joints
@@ -189,7 +189,7 @@ def arm_figure(arm, start_deg, path, plan_q_deg, trace_q_deg=None, paper_q_deg=N
     """Paper Figure 1, for any arm and path: the arm at its start configuration, the desired path, the
     plan points, and the tip's path that the inverse kinematics traces (the arm ghosted at each plan
     point); in 3D for a spatial arm."""
-    plt = _pyplot()
+    plt = pyplot()
     spatial = arm.dimension == 3
     fig = plt.figure(figsize=(9, 4.8) if not spatial else (8, 7), constrained_layout=True)
     ax = fig.add_subplot(1, 1, 1, projection="3d" if spatial else None)
@@ -230,7 +230,7 @@ def arm_figure(arm, start_deg, path, plan_q_deg, trace_q_deg=None, paper_q_deg=N
 def convergence_figure(result, title: str | None = None):
     """Convergence from Result.history: per iteration, the best particle's f (and penalised value) and
     its max violation, log scales; faint verticals where ALCPSO starts a fresh swarm."""
-    plt = _pyplot()
+    plt = pyplot()
     h = result.history
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True, constrained_layout=True)
     it = np.arange(1, len(h.best_objective) + 1)

@@ -69,9 +69,9 @@ def weighted_gaps(front_df, factor: float = 2.0):
 def front_figure(result: Mapping[str, Any], title: str | None = None, paper=None, gaps=None):
     """Log jerk integral against total time: our weighted and epsilon points, the NSGA-II fronts, the
     paper's points (``paper``: a frame of ``paper_points``) and the weighted sum's gaps shaded."""
-    from .figures import _pyplot
+    from .figures import pyplot
 
-    plt = _pyplot()
+    plt = pyplot()
     df = result["front"]
     ok = df[df["feasible"].astype(bool)]
     fig, ax = plt.subplots(figsize=(9, 5.5), constrained_layout=True)
@@ -114,9 +114,9 @@ def pick_cycle_times(front_df, fractions=(0.1, 0.4, 1.0)):
 def trajectories_figure(problem, rows, samples: int = 1501, title: str | None = None):
     """Velocity, acceleration and jerk of every joint for each chosen front point (a row each), the
     limits dashed: how the trajectory changes with the cycle time."""
-    from .figures import ORDER_LABELS, _pyplot
+    from .figures import ORDER_LABELS, pyplot
 
-    plt = _pyplot()
+    plt = pyplot()
     rows = list(rows.itertuples()) if hasattr(rows, "itertuples") else list(rows)
     fig, axes = plt.subplots(len(rows), 3, figsize=(12, 2.8 * len(rows)), constrained_layout=True, squeeze=False)
     lim = problem.limits

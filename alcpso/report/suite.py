@@ -19,6 +19,8 @@ from typing import Any
 
 import numpy as np
 
+from .figures import pyplot
+
 PRECISIONS = (1e-2, 1e-3, 1e-4)           # within 1 %, 0.1 %, 0.01 % of the best-known f
 # Sizes of the benchmark. tasks None: every suite task; peer_budget: evaluations per interval of h
 # for each peer; overrides: settings changes for every task (multi-start's 64 starts cost minutes
@@ -205,7 +207,7 @@ def ecdf_figure(hit_table, labels: Mapping[str, str] | None = None):
     >>> len(suite.ecdf_figure(h).axes)
     2
     """
-    plt = _pyplot()
+    plt = pyplot()
     labels = labels or {}
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.5), constrained_layout=True)
     for ax, measure, unit in zip(axes, ("nfev", "seconds"), ("evaluations", "seconds")):
@@ -261,7 +263,7 @@ def profile_figure(hit_table, precision: float = 1e-3, labels: Mapping[str, str]
     >>> suite.profile(h, "nfev").values.tolist()
     [[1.0, 2.0]]
     """
-    plt = _pyplot()
+    plt = pyplot()
     labels = labels or {}
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.5), constrained_layout=True)
     for ax, measure, unit in zip(axes, ("nfev", "seconds"), ("evaluations", "seconds")):
@@ -289,16 +291,3 @@ def _null_formatter():
     from matplotlib.ticker import NullFormatter
 
     return NullFormatter()
-
-
-def _pyplot():
-    """pyplot, on the non-interactive Agg backend unless a notebook or the caller chose one."""
-    import sys
-
-    import matplotlib
-
-    if "matplotlib.pyplot" not in sys.modules and "ipykernel" not in sys.modules:
-        matplotlib.use("agg")
-    import matplotlib.pyplot as plt
-
-    return plt

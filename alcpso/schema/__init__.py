@@ -120,3 +120,9 @@ class Environment:
     def with_changes(self, **sections: Any) -> Environment:
         """A copy with whole sections replaced (for sweeps: ``env.with_changes(limits=...)``)."""
         return replace(self, **sections)
+
+    def with_plan_points(self, count: int) -> Environment:
+        """The task with ``count`` plan points along its path, from the IK (sweeps over the plan points)."""
+        if self.path is None:
+            raise ValueError(f"{self.source}: plan points along a path need a [path] section")
+        return replace(self, path=replace(self.path, plan_points=int(count)), waypoints=Waypoints("ik", None))

@@ -35,10 +35,10 @@ from ..base.progress import reporter
 from ..schema import MIN_H
 from ..task.problem import TimeJerkProblem
 from .nlp import Nlp, Unsupported
+from .result import STRICT
 
 __all__ = ["Answer", "Nlp", "Unsupported", "available", "check_memory", "run"]
 
-STRICT = 1e-7                  # max violation of the exact check that counts as feasible
 BYTES_PER_UNIT = 30_000        # peak bytes per interval and joint (numpy, IPOPT, MUMPS): measured 17 kB
 BASE_BYTES = 200e6             # the interpreter, numpy, casadi
 PROGRESS_S = 3.0               # a progress line on stderr every this many seconds

@@ -39,12 +39,11 @@ from threadpoolctl import threadpool_limits
 from ..base.progress import reporter
 from ..schema import RecommendedSettings, SQPSettings
 from ..task.problem import TimeJerkProblem
-from .result import FEASIBILITY_TOL, Result, rank
+from .result import FEASIBILITY_TOL, STRICT, Result, rank
 from .space import FeasibleSampler
 from .sqp import _history, run_starts
 
 # Max violation counted as "within rounding" when choosing among the runs.
-STRICT = 1e-7
 
 
 def polish_count(settings: RecommendedSettings, intervals: int) -> int:

@@ -9,6 +9,7 @@ import numpy as np
 from ..task.problem import TimeJerkProblem
 
 FEASIBILITY_TOL = 1e-4  # max violation, in the constraint's own units, that still counts as feasible
+STRICT = 1e-7           # ... that counts as exactly feasible: where a method may stop, and a benchmark compares f
 
 
 @dataclass(frozen=True)

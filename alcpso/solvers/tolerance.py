@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -218,7 +218,7 @@ def refine(env, *, k_t: float | None = None, alpha: float | None = None, method:
         say(_line(rounds[-1], D))
         met = bool(excess.max() <= 1.0)
         if met or u.size >= budget:
-            return Refinement(met, replace(env, path=replace(path, plan_points=int(u.size))), prob, result, dev,
+            return Refinement(met, env.with_plan_points(u.size), prob, result, dev,
                               ori, u, accuracy.plan_point_times(traj), tuple(rounds), time.perf_counter() - t0)
         last_u = u
         if placement == "adaptive":
