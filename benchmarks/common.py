@@ -108,7 +108,7 @@ def machine() -> dict[str, str]:
 
     import numpy as np
     import scipy
-    import scipy.linalg  # noqa: F401  (loads scipy's OpenBLAS so that its thread count can be read)
+    import scipy.linalg
 
     try:                                             # not imported: pyswarms' import configures logging
         pyswarms_version = metadata.version("pyswarms")
@@ -126,7 +126,7 @@ def machine() -> dict[str, str]:
         try:
             b = mod.show_config(mode="dicts")["Build Dependencies"]["blas"]
             return f"{b.get('name', '?')} {b.get('version', '')}".strip()
-        except Exception:  # noqa: BLE001 - best effort, the report says "?"
+        except Exception:  # any error: best effort, the report says "?"
             return "?"
 
     try:

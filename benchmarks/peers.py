@@ -157,7 +157,7 @@ def compare(env: Environment, k_ts, seeds, on_error=log) -> list[Run]:
             for name, fn in PEERS:
                 try:
                     r = fn(problem, env, seed, a.nfev)
-                except Exception as exc:  # noqa: BLE001 - a broken peer must not sink the whole report
+                except Exception as exc:  # any error: a broken peer must not sink the whole report
                     r = Run(name, k_t, seed, float("nan"), float("nan"), False, float("nan"), 0, a.nfev,
                             error=f"{type(exc).__name__}: {exc}")
                     on_error(f"  {name} failed: {r.error}")

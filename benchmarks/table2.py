@@ -37,7 +37,7 @@ def paper_table() -> tuple[dict, str]:
         df = table(2)
         data = {k: tuple(float(df.loc[row, f"kt_{k:g}"]) for row in ("objective", "sum_h", "jerk_integral", "time_s"))
                 for k in PAPER}
-    except Exception as exc:  # noqa: BLE001 - the printed values below still make a report
+    except Exception as exc:  # any error: the printed values below still make a report
         return dict(PAPER), (f"alcpso.task.paper.table(2) unavailable ({type(exc).__name__}: {exc}); "
                              "used the values in benchmarks/table2.py")
     bad = [k for k in PAPER if any(abs(a - b) > 1e-9 * max(1.0, abs(b)) for a, b in zip(data[k], PAPER[k]))]

@@ -8,8 +8,8 @@ import pytest
 
 pytest.importorskip("pinocchio")
 
-from alcpso.base import resources  # noqa: E402
-from alcpso.base.errors import InputError  # noqa: E402
+from alcpso.base import resources
+from alcpso.base.errors import InputError
 from alcpso.models import dynamics, robot
 
 L1, L2, R1, R2, M1, M2, I1, I2 = 0.7, 0.5, 0.3, 0.2, 3.0, 2.0, 0.05, 0.02

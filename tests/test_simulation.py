@@ -14,10 +14,10 @@ pytest.importorskip("pinocchio")
 pytest.importorskip("mujoco")
 
 from alcpso.base import resources
-from alcpso.base.errors import InputError  # noqa: E402
-from alcpso.models.trajectory import Trajectory  # noqa: E402
-from alcpso.peers import simulation  # noqa: E402
-from alcpso.schema import Robot  # noqa: E402
+from alcpso.base.errors import InputError
+from alcpso.models.trajectory import Trajectory
+from alcpso.peers import simulation
+from alcpso.schema import Robot
 from alcpso.task import problems
 
 START = [0.0, -90.0, 90.0, -90.0, -90.0, 0.0]

@@ -12,13 +12,13 @@ import pytest
 
 pytest.importorskip("pinocchio")
 
-from alcpso.base.errors import InputError  # noqa: E402
-from alcpso.cli import main  # noqa: E402
-from alcpso.models import samples  # noqa: E402
-from alcpso.models.dynamics import along  # noqa: E402
-from alcpso.solvers import solve  # noqa: E402
+from alcpso.base.errors import InputError
+from alcpso.cli import main
+from alcpso.models import samples
+from alcpso.models.dynamics import along
+from alcpso.solvers import solve
 from alcpso.task import environment, problems
-from alcpso.task.problem import TimeJerkProblem  # noqa: E402
+from alcpso.task.problem import TimeJerkProblem
 
 
 @pytest.fixture(scope="module")

@@ -149,6 +149,7 @@ def _umask() -> int:
 
 
 def write_text(path: str | os.PathLike | Target, text: str) -> Path:
+    """Write ``text`` (UTF-8) whole to ``path``, as ``atomic_path`` writes any output."""
     with atomic_path(path) as tmp:
         tmp.write_text(text, encoding="utf-8")
     return Path(path.path if isinstance(path, Target) else path)

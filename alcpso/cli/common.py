@@ -83,17 +83,20 @@ def add_env(p: argparse.ArgumentParser, json_help: str = "print JSON instead of 
 
 
 def add_objective(p: argparse.ArgumentParser) -> None:
+    """The ``--kt`` and ``--alpha`` flags of every command that builds a problem."""
     p.add_argument("--kt", type=plain_float, help="time weighting K_T in [0, 1] (default: first of [objective] k_t)")
     p.add_argument("--alpha", type=plain_float, help="elastic coefficient (default: [objective] alpha)")
 
 
 def environment(args):
+    """The environment of ``--env`` (the embedded one without it)."""
     from ..task import environment
 
     return environment.load(args.env)
 
 
 def problem(env, args):
+    """The problem of ``env`` at the command's ``--kt`` and ``--alpha``, checked under their flags."""
     from ..task.environment import check_alpha, check_k_t
     from ..task.problem import TimeJerkProblem
 
@@ -103,6 +106,7 @@ def problem(env, args):
 
 
 def table(rows: list[list[str]]) -> str:
+    """Rows of cells as right-aligned columns, for a terminal."""
     widths = [max(len(r[c]) for r in rows) for c in range(len(rows[0]))]
     return "\n".join("  ".join(cell.rjust(w) for cell, w in zip(r, widths)) for r in rows)
 
@@ -148,7 +152,7 @@ class _Stderr(logging.Handler):
         try:
             sys.stderr.write(self.format(record) + "\n")
             sys.stderr.flush()
-        except Exception:  # noqa: BLE001 - logging's own rule: a handler never raises
+        except Exception:  # any error: logging's own rule: a handler never raises
             self.handleError(record)
 
 

@@ -6,6 +6,7 @@ from .common import EXIT_OK, add_env, add_objective, environment, floats, proble
 
 
 def add_parser(sub) -> None:
+    """The ``evaluate`` subcommand and its flags."""
     p = sub.add_parser("evaluate", help="objective and constraints for one interval vector h")
     p.add_argument("--h", required=True, help="comma-separated interval durations in seconds")
     add_env(p)
@@ -14,6 +15,7 @@ def add_parser(sub) -> None:
 
 
 def constraint_rows(problem, g) -> list[list[str]]:
+    """One row per constraint value g: its name, value, unit and whether it holds."""
     rows = [["constraint", "g", "unit", "status"]]
     for name, unit, value in zip(problem.constraint_names, problem.constraint_units, g):
         rows.append([name, f"{value:+.6f}", unit, "ok" if value <= 0 else "VIOLATED"])
@@ -21,6 +23,7 @@ def constraint_rows(problem, g) -> list[list[str]]:
 
 
 def run(args) -> int:
+    """``alcpso evaluate``: the objective and every constraint of a given h."""
     env = environment(args)
     prob = problem(env, args)
     e = prob.evaluate(prob.check_h(floats(args.h, "--h")))

@@ -7,12 +7,14 @@ from .common import EXIT_OK, add_env, environment, table, to_json
 
 
 def add_parser(sub) -> None:
+    """The ``ik`` subcommand and its flags."""
     p = sub.add_parser("ik", help="plan points from the inverse kinematics (joints x points, degrees)")
     add_env(p)
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
+    """``alcpso ik``: the plan points of the task from its inverse kinematics."""
     from ..task.waypoints import path_plan_points
 
     env = environment(args)

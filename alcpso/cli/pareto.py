@@ -21,6 +21,7 @@ def _method(text: str) -> str:
 
 
 def add_parser(sub) -> None:
+    """The ``pareto`` subcommand and its flags."""
     p = sub.add_parser("pareto", help="the time-jerk Pareto front (weighted sums and epsilon-constraints) "
                        "into DIR/front.csv")
     p.add_argument("--points", type=plain_int, default=pareto.DEFAULT_POINTS, metavar="N",
@@ -37,6 +38,7 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
+    """``alcpso pareto``: the time-jerk front of the task into ``--out``."""
     from ..base.folders import check_ours, folder_lock, record_ours
     from ..task.environment import check_seed
 

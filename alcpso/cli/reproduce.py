@@ -13,6 +13,7 @@ FLAGS = {"out": "--out", "only": "--only", "budget": "--budget"}
 
 
 def add_parser(sub) -> None:
+    """The ``reproduce`` subcommand and its flags."""
     from ..reproduce import BUDGETS
 
     p = sub.add_parser("reproduce", help="run the notebooks (papermill) and write the paper's figures and "

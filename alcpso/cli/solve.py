@@ -25,6 +25,7 @@ MAX_SAMPLE_VALUES = 50_000_000
 
 
 def add_parser(sub) -> None:
+    """The ``solve`` subcommand and its flags."""
     from ..solvers import DEFAULT_METHOD, METHODS
 
     p = sub.add_parser("solve", help="optimise h; exit 0 when feasible, 3 when not")
@@ -95,6 +96,7 @@ def _refining(env) -> bool:
 
 
 def run(args) -> int:
+    """``alcpso solve``: one solve of the task, with its checks and the outputs asked for."""
     try:
         return _run(args)
     except Infeasible as e:

@@ -11,6 +11,7 @@ from .common import EXIT_INTERRUPTED, EXIT_OK, plain_float, plain_int
 
 
 def add_parser(sub) -> None:
+    """The ``study`` subcommand and its flags."""
     from ..solvers import METHODS
 
     p = sub.add_parser("study", help="a grid of runs (task x method x K_T x seed) on Dask into DIR/runs.parquet "
@@ -35,6 +36,7 @@ FLAGS = {"tasks": "--env", "methods": "--methods", "k_ts": "--kt", "seeds": "--s
 
 
 def run(args) -> int:
+    """``alcpso study``: a grid of runs into ``--out``, resumable."""
     return command(args.env, args.methods, args.kt, args.seeds, args.out, alpha=args.alpha,
                    scheduler=args.scheduler, resume=args.resume)
 

@@ -116,7 +116,6 @@ def urdf_chain(path, base_link: str, tip_link: str) -> list[str]:
     >>> urdf_chain(resources.data("robots", "ur5.urdf"), "base_link", "tool0")[:2]
     ['shoulder_pan_joint', 'shoulder_lift_joint']
     """
-
     return _chain(read_urdf(path), Path(path), base_link, tip_link)
 
 

@@ -39,6 +39,7 @@ def available() -> list[str]:
 
 
 def need(module: str):
+    """The optional peer ``module``, imported; InputError naming the extra that installs it."""
     import importlib
 
     if module == "pyswarms":

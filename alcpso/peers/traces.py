@@ -110,7 +110,7 @@ def run(env: Environment, job, per_interval: int = 2000) -> dict[str, Any]:
             raise InputError(f"unknown method {job.method!r} (choose from {', '.join(METHODS + PEERS)})")
         wall = time.perf_counter() - t0
         e = problem.evaluate(np.asarray(h, dtype=float)[None, :])
-    except Exception as exc:  # noqa: BLE001 - a failing run is a row of the benchmark, as in a study
+    except Exception as exc:  # any error: a failing run is a row of the benchmark, as in a study
         return {**row, **{c: None for c in COLUMNS if c not in row}, "objective": math.nan, "feasible": False,
                 "h": "[]", "error": one_line(exc), "trace": "[]"}
     mv = float(e.max_violation[0])

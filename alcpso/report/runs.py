@@ -32,7 +32,10 @@ def save_run(path: str | Path, result, **extra) -> Path:
 
 
 def load_run(path: str | Path) -> dict:
-    return json.loads(Path(path).read_text(encoding="utf-8"))
+    """A run saved by ``save_run`` (read with the input size cap)."""
+    from ..base.inputs import read_bytes
+
+    return json.loads(read_bytes(path, "run file"))
 
 
 def run_column(run: Mapping[str, Any], label: str):

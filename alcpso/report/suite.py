@@ -115,7 +115,7 @@ def _reference(path) -> dict[tuple[str, float], float]:
 
         try:
             return problems.best_known_objectives()
-        except Exception:  # noqa: BLE001 - no reference file shipped: the runs here are the reference
+        except Exception:  # any error: no reference file shipped: the runs here are the reference
             return {}
     import pandas as pd
 

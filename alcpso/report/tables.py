@@ -21,6 +21,7 @@ def kt_label(k_t: float) -> str:
 
 
 def kt_value(label: str) -> float:
+    """The K_T of a column label ``kt_<K_T>``."""
     return float(label.removeprefix("kt_"))
 
 
@@ -74,9 +75,14 @@ def write_table(df, path: str | Path) -> Path:
 
 
 def read_table(path: str | Path):
+    """A table written by ``write_table``, as a DataFrame (read with the input size cap)."""
+    import io
+
     import pandas as pd
 
-    return pd.read_csv(path, index_col=0)
+    from ..base.inputs import read_bytes
+
+    return pd.read_csv(io.BytesIO(read_bytes(path, "table")), index_col=0)
 
 
 def table1(ours, paper=None) -> Any:

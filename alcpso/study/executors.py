@@ -150,7 +150,7 @@ def _probe(address: str, name: str) -> None:
         first = (str(e).splitlines() or [""])[0]
         raise InputError(f"{name} {address}: no Dask scheduler answered within {CONNECT_TIMEOUT_S:g} s "
                          f"({type(e).__name__}: {first})") from None
-    except Exception:  # noqa: BLE001 - whatever a stranger's bytes decode to (MemoryError too)
+    except Exception:  # any error: whatever a stranger's bytes decode to (MemoryError too)
         answer = None
     if not (isinstance(answer, dict) and answer.get("type") == "Scheduler"):
         raise InputError(f"{name} {address}: something answered, but not a Dask scheduler")
@@ -167,7 +167,7 @@ def _dask_each(client):
             for f in as_completed(futures):
                 try:
                     yield f.result()
-                except Exception as e:  # noqa: BLE001 - e.g. KilledWorker: the run's row says so
+                except Exception as e:  # any error: e.g. KilledWorker: the run's row says so
                     yield error_row(jobs[index[f.key]], e, math.nan)
         finally:
             client.cancel(futures)

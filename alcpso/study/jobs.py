@@ -170,7 +170,7 @@ def execute(env: Environment, job: Job) -> dict[str, Any]:
 
         r = solve(TimeJerkProblem.from_environment(env, k_t=job.k_t, alpha=job.alpha), job.method, env,
                   seed=job.seed)
-    except Exception as e:  # noqa: BLE001 - a run's failure is a result of the study, kept in its row
+    except Exception as e:  # any error: a run's failure is a result of the study, kept in its row
         return error_row(job, e, time.perf_counter() - t0)
     record = r.record()
     return {**_key_row(job), **{k: record[k] for k in _RESULT if k != "h"}, "h": json.dumps(record["h"]),

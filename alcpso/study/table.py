@@ -95,7 +95,7 @@ def read_table(path: Path, name: str | None = None):
     where = f"{name}: " if name else ""
     try:                    # one read of the bytes: a study may replace the file meanwhile (it renames)
         df = pd.read_parquet(io.BytesIO(path.read_bytes()))
-    except Exception as e:  # noqa: BLE001 - pyarrow raises several types for a file that is not parquet
+    except Exception as e:  # any error: pyarrow raises several types for a file that is not parquet
         raise InputError(f"{where}{path} is not a readable study table ({one_line(e)})") from None
     if tuple(df.columns) == COLUMNS[:-1]:            # before task_hash
         df["task_hash"] = ""
