@@ -26,7 +26,7 @@ from common import load_average, log, machine, table
 from alcpso import TimeJerkProblem, pareto, study
 from alcpso.base import resources
 from alcpso.base.outputs import write_text
-from alcpso.report.pareto import compare
+from alcpso.pareto import compare
 from alcpso.task import environment
 
 TARGET_WALL_S = 10.0

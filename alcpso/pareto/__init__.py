@@ -3,8 +3,8 @@
 One concept a module: ``front`` (the points, the anchors and the front itself), ``grid`` (where the
 points go and where their solves start, from the spline's scaling), ``indicators`` (non-dominated
 filtering, hypervolume and IGD), ``nsga2`` (the peer: pymoo's NSGA-II on the same objectives and
-constraints) and ``io`` (front.csv). The comparison of notebook 11 and benchmarks/pareto.py, ours
-against NSGA-II, is report-making: ``alcpso.report.pareto.compare``.
+constraints), ``io`` (front.csv) and ``compare`` (ours against NSGA-II on several tasks, with the
+indicators' table: notebook 11 and benchmarks/pareto.py).
 
 pymoo (the optional extra ``pareto``) and pandas are imported inside the functions that need them.
 
@@ -15,6 +15,7 @@ Examples
 (41, ('weighted', 'epsilon'))
 """
 
+from .compare import compare
 from .front import (
     ANCHOR_STARTS,
     DEFAULT_POINTS,
@@ -56,7 +57,7 @@ from .indicators import (
 from .io import COLUMNS, read_front, write_front
 from .nsga2 import nsga2
 
-__all__ = ["ANCHOR_STARTS", "COLUMNS", "DEFAULT_POINTS", "DUPLICATE_RTOL", "METHODS", "PARETO_EXTRA",
+__all__ = ["ANCHOR_STARTS", "COLUMNS", "compare", "DEFAULT_POINTS", "DUPLICATE_RTOL", "METHODS", "PARETO_EXTRA",
            "POINT_MAXITER", "RECORD", "REFERENCE", "REFINE_FROM", "SCHEMES", "anchors", "best_known_front",
            "best_subset_hypervolume", "check_method", "check_points", "epsilon_rounds", "epsilon_starts",
            "feasible_scale", "front", "indicator_space", "limited", "nondominated", "nondominated_mask",

@@ -18,7 +18,9 @@ functions and Dask only where a cluster is asked for (``import alcpso`` stays li
 from .executors import processes
 from .jobs import NAMES, RECORD, Job, execute, grid, one_line, run, seeds
 from .runner import robustness, study
+from .sweep import plan_point_sweep
 from .table import COLUMNS, CSV, KEY, TABLE, flat, read, records, unflat
 
 __all__ = ["COLUMNS", "CSV", "KEY", "NAMES", "RECORD", "TABLE", "Job", "execute", "flat", "grid", "one_line",
+           "plan_point_sweep",
            "processes", "read", "records", "robustness", "run", "seeds", "study", "unflat"]
