@@ -121,6 +121,38 @@ def test_reproduce_merges_the_manifest_it_finds_at_the_end(tmp_path):
     assert sorted(listed) == ["notebooks/01.ipynb", "notebooks/02.ipynb"]
 
 
+@pytest.mark.parametrize("entry", ["../victim.txt", "VICTIM", "notebooks/../../victim.txt", "./x", ""])
+def test_a_manifest_naming_a_file_outside_out_loses_nothing(tmp_path, capsys, entry):
+    """A manifest is data a user (or anyone) can edit: what it lists is removed only inside --out."""
+    victim = tmp_path / "victim.txt"
+    victim.write_text("precious\n")
+    out = tmp_path / "out"
+    out.mkdir()
+    entry = str(victim) if entry == "VICTIM" else entry
+    (out / reproduce.staging.MANIFEST).write_text(json.dumps({"files": [entry], "failed": [entry]}))
+    one_line(*run(capsys, "reproduce", "--only", "02", "--budget", "quick", "--out", out)[::2],
+             "which is not a file inside the folder")
+    assert victim.read_text() == "precious\n"
+
+
+def test_a_folder_of_out_turned_into_a_link_leads_no_removal_outside(tmp_path):
+    """The manifest lists sub/x.txt; sub is now a link to a folder of the user's: x.txt there stays."""
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    (elsewhere / "x.txt").write_text("precious\n")
+    out, staging = tmp_path / "out", tmp_path / "out" / ".staging-x"
+    out.mkdir()
+    (out / "sub").symlink_to(elsewhere)
+    (out / reproduce.staging.MANIFEST).write_text(json.dumps({"files": ["sub/x.txt"], "failed": ["sub/x.txt"]}))
+    (staging / "notebooks").mkdir(parents=True)
+    (staging / "notebooks" / "02.ipynb").write_text("{}")
+    owned = reproduce.staging._read_manifest(out)
+    reproduce.staging._swap(staging, out, owned)
+    reproduce.staging._keep_failed(out / ".staging-x", out, owned) if (out / ".staging-x").exists() else None
+    assert (elsewhere / "x.txt").read_text() == "precious\n"
+    assert (out / "notebooks" / "02.ipynb").is_file()
+
+
 def test_pareto_never_replaces_a_users_front_csv_nor_writes_through_a_symlink(tmp_path, capsys):
     mine = tmp_path / "mine"
     mine.mkdir()

@@ -11,7 +11,7 @@ import signal
 import stat
 import tempfile
 from collections.abc import Iterator
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 
 from ..base import resources
 from ..base.errors import InputError
@@ -62,10 +62,22 @@ def _read_manifest(out: Path, name: str = "out") -> dict[str, list[str]]:
         return {"files": [], "failed": []}
     try:
         data = json.loads(read_bytes(path, "manifest", 1 << 24).decode("utf-8"))
-        return {"files": [str(f) for f in data["files"]], "failed": [str(f) for f in data.get("failed", [])]}
+        owned = {"files": [str(f) for f in data["files"]], "failed": [str(f) for f in data.get("failed", [])]}
     except (OSError, ValueError, KeyError, TypeError, AttributeError):
         raise InputError(f"{name} {out}: its manifest {MANIFEST} is unreadable; move it away (the files it "
                          "listed are then left alone) or choose another folder") from None
+    for rel in owned["files"] + owned["failed"]:
+        if not _inside(rel):
+            raise InputError(f"{name} {out}: its manifest {MANIFEST} lists {rel!r}, which is not a file inside "
+                             "the folder; move the manifest away (the files it listed are then left alone)")
+    return owned
+
+
+def _inside(rel: str) -> bool:
+    """``rel`` names a file below the output folder: relative, in normal form, no ``..``, no manifest."""
+    pure = PurePosixPath(rel)
+    return (bool(rel) and not pure.is_absolute() and str(pure) == rel and ".." not in pure.parts
+            and "\0" not in rel and rel != MANIFEST)
 
 
 def _write_manifest(out: Path, owned: dict[str, list[str]]) -> None:
@@ -80,6 +92,8 @@ def _write_manifest(out: Path, owned: dict[str, list[str]]) -> None:
 def _ours(out: Path, rel: str, owned: dict[str, list[str]]) -> bool:
     """A file is ours when an earlier run wrote it and it is still a plain file (not since replaced
     by a symlink or something else)."""
+    if not _inside(rel) or any((out / parent).is_symlink() for parent in Path(rel).parents[:-1]):
+        return False                     # a folder on the way replaced by a link would lead outside
     try:
         st = os.lstat(out / rel)
     except FileNotFoundError:
