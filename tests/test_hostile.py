@@ -153,6 +153,34 @@ def test_a_folder_of_out_turned_into_a_link_leads_no_removal_outside(tmp_path):
     assert (out / "notebooks" / "02.ipynb").is_file()
 
 
+@pytest.mark.parametrize("meddle", ["file", "symlink"])
+def test_a_front_csv_put_there_while_pareto_computes_stays(tmp_path, capsys, monkeypatch, meddle):
+    """The target is checked again just before the rename: what a user put there meanwhile is kept."""
+    from alcpso import pareto
+
+    out, outside = tmp_path / "p", tmp_path / "outside.csv"
+    outside.write_text("precious\n")
+    real = pareto.front
+
+    def meddling(*args, **kwargs):
+        df = real(*args, **kwargs)
+        if meddle == "file":
+            (out / "front.csv").write_text("mine\n")
+        else:
+            (out / "front.csv").symlink_to(outside)
+        return df
+
+    monkeypatch.setattr(pareto, "front", meddling)
+    code, _, err = run(capsys, "pareto", "--points", "2", "--workers", "1", "--out", out)
+    assert code == 2 and "Traceback" not in err and "front.csv is " in err.splitlines()[-1], err
+    assert outside.read_text() == "precious\n"
+    if meddle == "file":
+        assert (out / "front.csv").read_text() == "mine\n"
+    else:
+        assert (out / "front.csv").is_symlink()
+    assert not [p.name for p in out.iterdir() if p.name.endswith(".tmp")]
+
+
 def test_pareto_never_replaces_a_users_front_csv_nor_writes_through_a_symlink(tmp_path, capsys):
     mine = tmp_path / "mine"
     mine.mkdir()

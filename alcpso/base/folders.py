@@ -12,7 +12,7 @@ from pathlib import Path
 
 from .errors import InputError
 from .inputs import read_bytes
-from .outputs import write_text
+from .outputs import current_umask, write_text
 
 LOCK = ".alcpso.lock"            # in an output folder: held (flock) by the run writing there
 
@@ -136,3 +136,30 @@ def record_ours(folder: str | os.PathLike, name: str) -> None:
     ledger[name] = _digest(folder / name)
     write_text(folder / OWNED, json.dumps({"written_by": "alcpso", "files": dict(sorted(ledger.items()))},
                                           indent=1) + "\n")
+
+
+def write_ours(folder: str | os.PathLike, name: str, write, what: str = "out", command: str = "alcpso") -> Path:
+    """Write ``folder/name`` whole with ``write(tmp_path)`` and put it in place only if it is still ours.
+
+    The file is written to a temporary file in the folder; the check that the target is absent or a
+    file ``command`` wrote (``check_ours``) runs again just before the rename, so a user's file or a
+    symlink put there while the work ran is never replaced (InputError naming ``what``; the temporary
+    file is removed). Then the ledger records it.
+    """
+    import tempfile
+
+    folder = Path(folder)
+    check_ours(folder, name, what, command)
+    fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=folder)
+    os.close(fd)
+    try:
+        write(Path(tmp))
+        os.chmod(tmp, 0o666 & ~current_umask())
+        check_ours(folder, name, what, command)          # still ours, now: a file put there meanwhile stays
+        os.replace(tmp, folder / name)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+    record_ours(folder, name)
+    return folder / name

@@ -128,7 +128,7 @@ def atomic_path(path: str | os.PathLike | Target, what: str = "output") -> Itera
                 with open(tmp, "rb") as src, open(t.path, "wb") as dst:
                     shutil.copyfileobj(src, dst)
             else:
-                os.chmod(tmp, t.mode if t.mode is not None else 0o666 & ~_umask())
+                os.chmod(tmp, t.mode if t.mode is not None else 0o666 & ~current_umask())
                 os.replace(tmp, t.path)
         except BrokenPipeError:
             raise
@@ -142,7 +142,8 @@ def atomic_path(path: str | os.PathLike | Target, what: str = "output") -> Itera
 _FULL = {errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EROFS, errno.EIO}   # a write that failed for room
 
 
-def _umask() -> int:
+def current_umask() -> int:
+    """The process's umask (read without changing it for longer than a call)."""
     mask = os.umask(0)
     os.umask(mask)
     return mask

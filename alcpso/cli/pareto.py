@@ -39,12 +39,12 @@ def add_parser(sub) -> None:
 
 def run(args) -> int:
     """``alcpso pareto``: the time-jerk front of the task into ``--out``."""
-    from ..base.folders import check_ours, folder_lock, record_ours
+    from ..base.folders import check_ours, folder_lock, write_ours
     from ..task.environment import check_seed
 
     env = environment(args)
     folder = Path(args.out)
-    out = target(folder / "front.csv", "--out")             # checked before the front is computed
+    target(folder / "front.csv", "--out")                   # checked before the front is computed
     pareto.check_points(args.points, "--points")
     pareto.check_method(args.method, "--method")
     if args.seed is not None:
@@ -60,8 +60,8 @@ def run(args) -> int:
         check_ours(folder, "front.csv", "--out", "alcpso pareto")   # again, now that it is ours to write
         with processes(args.workers) as pmap:
             df = pareto.front(env, points=args.points, method=args.method, map=pmap, seed=args.seed)
-        written = pareto.write_front(df, out.path)
-        record_ours(folder, "front.csv")
+        written = write_ours(folder, "front.csv", lambda tmp: pareto.write_front(df, tmp), "--out",
+                             "alcpso pareto")       # renamed into place only if front.csv is still ours
     front = pareto.nondominated(df)
     if args.json:
         print(to_json({"front": str(written), "points": len(front), "computed": len(df),
