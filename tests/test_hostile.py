@@ -18,6 +18,7 @@ import time
 from http.server import BaseHTTPRequestHandler, HTTPServer
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from alcpso import cli, reproduce
@@ -298,6 +299,20 @@ def test_a_well_formed_urdf_chain_still_loads(tmp_path):
     urdf(tmp_path, CHAIN)
     arm = robot.URDFArm(tmp_path / "arm.urdf", "base", "tool")
     assert arm.joint_names == ("j1", "j2", "j3")
+
+
+@pytest.mark.parametrize("links, chain", [
+    (("base", "l1", "l2", "j3"), [CHAIN[0], CHAIN[1], ("j3", "l2", "j3", "")]),              # tip named as a joint
+    (("universe", "l1", "l2", "tool"), [("j1", "universe", "l1", ""), CHAIN[1], CHAIN[2]]),  # Pinocchio's root
+])
+def test_a_link_that_shares_a_frame_name_is_still_its_own_link(tmp_path, links, chain):
+    """Pinocchio names a frame for every joint and calls its root "universe": the link is its BODY frame."""
+    pytest.importorskip("pinocchio")
+    from alcpso.models import robot
+
+    urdf(tmp_path, chain, links)
+    arm = robot.URDFArm(tmp_path / "arm.urdf", links[0], links[-1])
+    np.testing.assert_allclose(arm.forward(np.zeros(3)), [300.0, 0.0, 0.0], atol=1e-9)   # three 0.1 m hops
 
 
 def test_a_huge_urdf_is_refused_quickly(tmp_path, capsys):

@@ -215,9 +215,14 @@ class URDFArm:
         self._iv = [self.model.joints[i].idx_v for i in ids]
         self._nq = [self.model.joints[i].nq for i in ids]      # 2 for a continuous joint (cos, sin)
         self._joint_ids = ids
-        self._tip = self.model.getFrameId(tip_link)
-        self._base = self.model.getFrameId(base_link)
+        self._tip = self._body_frame(tip_link)
+        self._base = self._body_frame(base_link)
         self.joint_names = tuple(names)
+
+    def _body_frame(self, link: str) -> int:
+        """The frame of the link itself: a joint of the same name, or a root link named ``universe``
+        (Pinocchio's own root), has a frame of that name too."""
+        return self.model.getFrameId(link, self._pin.FrameType.BODY)
 
     @classmethod
     def from_environment(cls, robot: schema.Robot) -> URDFArm:
@@ -301,7 +306,7 @@ class URDFArm:
     def link_placements(self, q, links) -> np.ndarray:
         """Homogeneous 4 x 4 placements of the named links in the base link's frame (translation in mm),
         shape (..., len(links), 4, 4): where a recording draws each link's visual geometry."""
-        ids = [self.model.getFrameId(name) for name in links]
+        ids = [self._body_frame(name) for name in links]
 
         def one(x):
             base, _, _ = self._placements(x)
