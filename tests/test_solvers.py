@@ -271,3 +271,12 @@ def test_a_result_answers_to_scipys_names(env):
     tight = paper(env.with_changes(limits=replace(env.limits, total_time_s=1.0)), 0.5)
     bad = alcpso.solve(tight, "sqp", env)
     assert (bad.success, bad.status) == (False, 1) and "no feasible point" in bad.message
+
+
+def test_solve_refuses_what_is_not_a_problem_or_not_one_h(env):
+    with pytest.raises(InputError, match="^problem must be an alcpso.TimeJerkProblem"):
+        solve(None, "sqp", env)
+    p = paper(env, 0.5)
+    with pytest.raises(InputError, match=r"^x0 must be one h of the problem's 8 intervals, .* got shape \(2, 8\)"):
+        solve(p, "sqp", env, x0=np.ones((2, 8)))
+    assert solve(p, "sqp", env, x0=np.full(8, 7.5)).feasible

@@ -5,6 +5,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..base.errors import InputError
 from ..schema import Environment
 from ..task.environment import check_seed, load, settings_with
@@ -60,6 +62,9 @@ def solve(problem: TimeJerkProblem, method: str | None = None, env: Environment 
     >>> r.success, r.nit > 0
     (True, True)
     """
+    if not (hasattr(problem, "evaluate") and hasattr(problem, "intervals")):
+        raise InputError(f"problem must be an alcpso.TimeJerkProblem (TimeJerkProblem.from_environment(env) "
+                         f"makes one), got {type(problem).__name__} {problem!r:.60}")
     env = load() if env is None else env
     if not isinstance(env, Environment):
         raise InputError(f"env must be an alcpso.Environment (alcpso.load(path) reads one), "
@@ -79,6 +84,9 @@ def solve(problem: TimeJerkProblem, method: str | None = None, env: Environment 
     _check_memory(problem, method, env)
     if x0 is not None and method not in ("recommended", "sqp"):
         raise InputError(f"x0 (a warm start) is taken by the methods recommended and sqp, not {method!r}")
+    if x0 is not None and np.shape(x0) != (problem.intervals,):
+        raise InputError(f"x0 must be one h of the problem's {problem.intervals} intervals, shape "
+                         f"({problem.intervals},), got shape {np.shape(x0)}")
     if method == "recommended":
         from .recommended import recommended
         return recommended(problem, env.recommended, env.sqp, seed=seed, x0=x0)
