@@ -327,17 +327,19 @@ def test_failing_notebook_exits_nonzero_and_keeps_earlier_reports(tmp_path, monk
     reproduce.run(out, only="01", log=lambda line: None)        # an earlier report
     (out / "README.md").write_text("kept\n")
     before = snapshot(out)
-    monkeypatch.setitem(reproduce.BUDGETS, "quick", {"alcpso": {"k_max": 0}})   # 03 raises in its first cell
+    monkeypatch.setitem(reproduce.BUDGETS, "quick", {"alcpso": {"k_max": 0}})   # 03 and 06 raise on reading it
     code = cli.main(["reproduce", "--out", str(out), "--only", "03_alcpso_kt_1", "--budget", "quick"])
-    err = capsys.readouterr().err.strip()
+    said = [line for line in capsys.readouterr().err.splitlines() if line.startswith("alcpso: reproduce:")]
     assert code == 1
-    assert len(err.splitlines()) == 1
-    assert "03_alcpso_kt_1" in err and "cell [" in err and "InputError" in err and "k_max" in err
+    assert len(said) == 3, said                     # each failure in one line (06 ran after 03 failed), the count
+    assert "03_alcpso_kt_1" in said[0] and "cell [" in said[0] and "InputError" in said[0] and "k_max" in said[0]
+    assert "06_summary" in said[1] and "2 of 2 notebooks failed" in said[2]
     assert snapshot(out) == before                                 # earlier reports untouched
-    kept = out / "failed" / "notebooks" / "03_alcpso_kt_1.ipynb"
-    assert str(kept) in err
-    nb = nbformat.read(kept, as_version=4)
-    assert any(o.output_type == "error" for c in nb.cells if c.cell_type == "code" for o in c.outputs)
+    for i, stem in enumerate(("03_alcpso_kt_1", "06_summary")):
+        kept = out / "failed" / "notebooks" / f"{stem}.ipynb"
+        assert str(kept) in said[i]
+        nb = nbformat.read(kept, as_version=4)
+        assert any(o.output_type == "error" for c in nb.cells if c.cell_type == "code" for o in c.outputs)
     assert not list(out.glob(".staging-*"))
 
 

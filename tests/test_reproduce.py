@@ -125,3 +125,50 @@ def test_sigterm_removes_the_staging_folder_and_the_next_run_removes_a_killed_on
     (stale / reproduce.staging.PID).write_text(dead)
     run_01(out)
     assert not stale.exists()
+
+
+def _fake_batch(monkeypatch, fail: str | None, calls: list):
+    """papermill and nbconvert replaced: each notebook writes tables/<its output>.csv; ``fail`` raises
+    after replacing 01's tables/shared.csv and writing a file of its own."""
+    from alcpso.base.errors import NotebookFailed
+
+    def execute(source, target, parameters, cwd):
+        staging, name = Path(parameters["out_dir"]), target.stem
+        calls.append(name)
+        (staging / "tables").mkdir(exist_ok=True)
+        target.write_text("{}")
+        if name == fail:
+            (staging / "tables" / "shared.csv").write_text("broken\n")
+            (staging / "tables" / f"{name}.csv").write_text("partial\n")
+            raise NotebookFailed(f"notebook {name} failed in cell [1] ('x = 1'): ValueError: boom")
+        if name == "01_inverse_kinematics":
+            (staging / "tables" / "shared.csv").write_text("from 01\n")
+        (staging / "tables" / f"{name}.csv").write_text(f"{'again' if fail else 'first'}\n")
+
+    monkeypatch.setattr(reproduce, "_execute", execute)
+    monkeypatch.setattr(reproduce, "_html", lambda nb: nb.with_suffix(".html").write_text("<html></html>"))
+
+
+def test_a_failing_notebook_stops_no_other_and_loses_no_earlier_report(tmp_path, monkeypatch):
+    from alcpso.base.errors import NotebookFailed
+
+    out, first, again = tmp_path / "out", [], []
+    _fake_batch(monkeypatch, None, first)
+    reproduce.run(out, budget="quick", log=lambda line: None)             # an earlier, complete run
+    _fake_batch(monkeypatch, "02_initial_trajectory", again)
+    with pytest.raises(NotebookFailed) as e:
+        reproduce.run(out, budget="quick", log=lambda line: None)
+    lines = str(e.value).splitlines()
+    assert again == first and len(first) > 3                             # every notebook ran, in order
+    assert len(lines) == 2 and "02_initial_trajectory failed in cell [1]" in lines[0]
+    assert str(out / "failed" / "notebooks" / "02_initial_trajectory.ipynb") in lines[0]
+    assert lines[1].startswith(f"1 of {len(first)} notebooks failed")
+    assert (out / "tables" / "shared.csv").read_text() == "from 01\n"      # what the failed one replaced: back
+    assert (out / "tables" / "02_initial_trajectory.csv").read_text() == "first\n"   # its earlier report stays
+    assert (out / "failed" / "tables" / "02_initial_trajectory.csv").read_text() == "partial\n"
+    for name in first[2:]:                                                # the later ones: this run's
+        assert (out / "tables" / f"{name}.csv").read_text() == "again\n", name
+    assert not list(out.glob(".staging-*"))
+    _fake_batch(monkeypatch, None, [])
+    reproduce.run(out, budget="quick", log=lambda line: None)             # a clean run clears failed/
+    assert not (out / "failed").exists() and (out / "tables" / "02_initial_trajectory.csv").read_text() == "first\n"

@@ -17,7 +17,7 @@ def add_parser(sub) -> None:
     from ..reproduce import BUDGETS
 
     p = sub.add_parser("reproduce", help="run the notebooks (papermill) and write the paper's figures and "
-                       "tables to --out; exit 1 naming the notebook and cell when one fails")
+                       "tables to --out; a notebook that fails stops no other: exit 1 naming each and its cell")
     p.add_argument("--out", default="reports", metavar="DIR", help="output folder (default: reports)")
     p.add_argument("--only", metavar="NAME", help="run one notebook (e.g. 01, 03_alcpso or 03_alcpso_kt_0.5; "
                    "03-05 and 07 rerun 06_summary too) and keep the other reports")
@@ -28,13 +28,14 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    """0 when every notebook ran, 1 when one failed (the message says which)."""
+    """0 when every notebook ran, 1 when any failed (one line each says which, and why)."""
     from .. import reproduce
 
     try:
         reproduce.run(args.out, only=args.only, budget=args.budget, env_path=args.env, names=FLAGS)
     except NotebookFailed as e:
-        print(f"alcpso: reproduce: {e}", file=sys.stderr)
+        for line in str(e).splitlines():                # one line per failed notebook, then the count
+            print(f"alcpso: reproduce: {line}", file=sys.stderr)
         return EXIT_FAILED
     except SystemExit as e:            # SIGTERM or SIGHUP: the staging folder is gone already
         print("alcpso: reproduce: stopped by a signal; the earlier reports are as they were", file=sys.stderr)

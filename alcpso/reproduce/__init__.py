@@ -1,10 +1,13 @@
 """Run the notebooks through papermill and write the paper's figures and tables (``alcpso reproduce``).
 
 Every notebook writes its side files (figures, tables, runs, recordings) into one folder given as a
-parameter. The run writes into a fresh staging folder inside the output folder and moves its files
-into place only when every notebook has passed, so the reports of an earlier run stay as they were
-until a new run is complete. A failing notebook stops the run; its executed copy, with the error,
-is kept in ``<out>/failed/`` and the message names the notebook and the cell.
+parameter, and runs there (its working directory too). The run writes into a fresh staging folder
+inside the output folder and moves its files into place only when every notebook has run, so the
+reports of an earlier run stay as they were until a new run is complete. A failing notebook stops no
+other: its executed copy, with the error, and the files it wrote go to ``<out>/failed/``, what it
+changed of the others' files is put back, the rest of the batch runs and moves into place (the failed
+notebooks' earlier reports stay), and the message names each failed notebook and its cell, one line
+each.
 
 One run writes a folder at a time: it holds the folder's lock (``base.folders.folder_lock``), and a second
 run into the same folder is refused at once with one line naming it. A run owns only what it wrote:
@@ -17,6 +20,10 @@ next run removes it (its pid file names a process that is gone).
 
 from __future__ import annotations
 
+import json
+import os
+import shutil
+import tempfile
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -29,6 +36,7 @@ from ..base.progress import reporter
 from .staging import (
     _check_free,
     _copy,
+    _files,
     _keep_failed,
     _read_manifest,
     _remove_stale_staging,
@@ -44,6 +52,7 @@ NOTEBOOKS = ("01_inverse_kinematics", "02_initial_trajectory", "03_alcpso", "04_
              "09_path_accuracy", "10_controller", "11_pareto", "12_dynamics", "13_tolerance", "14_scaling")
 KERNEL = "python3"
 CELL_TIMEOUT_S = 900          # a cell that runs longer than this fails the run instead of hanging it
+FAILED_ASIDE = ".failed"       # in a staging folder: the files of the notebooks that failed
 SUMMARISED = ("03_alcpso", "04_interior_penalty", "05_sqp", "07_robustness")     # what 06_summary gathers
 
 # --budget quick: a smaller solver budget for a first look (minutes become seconds). The full budget is
@@ -172,36 +181,89 @@ def run(out: str | Path = "reports", only: str | None = None, budget: str = "ful
 
 def _run(out: Path, jobs: list[Job], only: str | None, notebook_dir: Path, log: Callable[[str], None],
          name: str) -> Path:
-    """``run``'s work, with the output folder's lock held."""
+    """``run``'s work, with the output folder's lock held.
+
+    A notebook that fails does not stop the batch: its executed copy and the files it wrote go to
+    ``failed/``, what it changed of the earlier notebooks' files is put back, and the next notebook
+    runs. At the end the good results move into place (the earlier reports of a failed notebook stay)
+    and NotebookFailed names every failure, one line each.
+    """
     owned = _read_manifest(out, name)
     for job in jobs:                 # the files every run writes: a user's file in the way stops it now
         for suffix in (".ipynb", ".html"):
             _check_free(out, f"notebooks/{job.output}{suffix}", owned, name)
     _remove_stale_staging(out)
     started = time.perf_counter()
+    failures: list[str] = []
     with _staging(out) as staging:
         if only is not None:            # a partial run updates the earlier reports: start from a copy
             for rel in owned["files"]:
                 _copy(out / rel, staging / rel)
         (staging / "notebooks").mkdir(exist_ok=True)
+        aside = staging / FAILED_ASIDE
         for i, job in enumerate(jobs, 1):
             t0 = time.perf_counter()
+            before = _snapshot(staging)
             try:
                 _execute(notebook_dir / f"{job.notebook}.ipynb", staging / "notebooks" / f"{job.output}.ipynb",
-                         {**job.parameters, "out_dir": str(staging)}, notebook_dir)
+                         {**job.parameters, "out_dir": str(staging)}, staging)
             except NotebookFailed as e:
                 log(f"[{i}/{len(jobs)}] {job.label:<34} FAILED after {time.perf_counter() - t0:.1f} s")
-                kept = _keep_failed(staging, out, owned)
-                raise NotebookFailed(f"{e}; executed copy with the error: "
-                                     f"{kept / 'notebooks' / (job.output + '.ipynb')}") from None
+                _set_aside(staging, before, aside)
+                failures.append(f"{e}; executed copy with the error: "
+                                f"{out / 'failed' / 'notebooks' / (job.output + '.ipynb')}")
+                continue
+            finally:
+                shutil.rmtree(before, ignore_errors=True)
             log(f"[{i}/{len(jobs)}] {job.label:<34} {time.perf_counter() - t0:6.1f} s")
         t0 = time.perf_counter()
         for nb in sorted((staging / "notebooks").glob("*.ipynb")):
             _html(nb)
         log(f"HTML copies {' ' * 26} {time.perf_counter() - t0:6.1f} s")
+        if failures:
+            _keep_failed(aside, out, owned)
+            shutil.rmtree(aside)
+            _swap(staging, out, _read_manifest(out, name), name, prune=False)
+            good = len(jobs) - len(failures)
+            raise NotebookFailed("\n".join(failures + [f"{len(failures)} of {len(jobs)} notebooks failed; the "
+                                                        f"other {good} are in {out}/ (the failed ones' earlier "
+                                                        "reports are kept)"]))
         _swap(staging, out, owned, name)
     log(f"reports in {out}/ ({time.perf_counter() - started:.1f} s in all)")
     return out
+
+
+def _snapshot(staging: Path) -> Path:
+    """A copy of the staged side files (the executed notebooks aside, one per job), with their stat in
+    ``stat.json``: what a notebook that fails may have replaced or changed, to put back."""
+    snap = Path(tempfile.mkdtemp(prefix=".before-", dir=staging))
+    stats = {}
+    for rel in _files(staging):
+        if rel.startswith((".before-", FAILED_ASIDE + "/")):
+            continue
+        st = os.stat(staging / rel)
+        stats[rel] = [st.st_ino, st.st_size, st.st_mtime_ns]
+        if not rel.startswith("notebooks/"):
+            (snap / "files" / rel).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(staging / rel, snap / "files" / rel)
+    (snap / "stat.json").write_text(json.dumps(stats))
+    return snap
+
+
+def _set_aside(staging: Path, snap: Path, aside: Path) -> None:
+    """A failed notebook's files: what it wrote or changed moves to ``aside``; what it changed of the
+    earlier notebooks' files is put back from the snapshot."""
+    stats = json.loads((snap / "stat.json").read_text())
+    for rel in _files(staging):
+        if rel.startswith((".before-", FAILED_ASIDE + "/")):
+            continue
+        st = os.stat(staging / rel)
+        if stats.get(rel) == [st.st_ino, st.st_size, st.st_mtime_ns]:
+            continue                                   # untouched
+        (aside / rel).parent.mkdir(parents=True, exist_ok=True)
+        os.replace(staging / rel, aside / rel)
+        if (snap / "files" / rel).exists():
+            os.replace(snap / "files" / rel, staging / rel)    # an earlier notebook's file, as it was
 
 
 def _execute(source: Path, target: Path, parameters: dict, cwd: Path) -> None:
@@ -219,6 +281,9 @@ def _execute(source: Path, target: Path, parameters: dict, cwd: Path) -> None:
         first = next((line for line in (e.source or "").splitlines() if line.strip()), "")
         raise NotebookFailed(f"notebook {target.stem} failed in cell [{e.exec_count}] ({first.strip()!r}): "
                              f"{e.ename}: {e.evalue}") from None
+    except (TimeoutError, RuntimeError) as e:           # nbclient: a cell past CELL_TIMEOUT_S, a dead kernel
+        raise NotebookFailed(f"notebook {target.stem} failed: {type(e).__name__}: {' '.join(str(e).split())[:300]}"
+                             ) from None
 
 
 def _html(notebook: Path) -> None:

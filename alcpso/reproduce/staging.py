@@ -160,9 +160,10 @@ def _copy(src: Path, dst: Path) -> None:
         shutil.copy2(src, dst)
 
 
-def _swap(staging: Path, out: Path, owned: dict[str, list[str]], name: str = "out") -> None:
-    """Move the staged files into ``out``, replacing only files of earlier runs; then drop the earlier
-    files that this run did not write again, and an earlier failure's copy."""
+def _swap(staging: Path, out: Path, owned: dict[str, list[str]], name: str = "out", prune: bool = True) -> None:
+    """Move the staged files into ``out``, replacing only files of earlier runs; then (``prune``) drop the
+    earlier files that this run did not write again, and an earlier failure's copy. A run in which a
+    notebook failed does not prune: the failed notebooks' earlier reports, and their ``failed/``, stay."""
     new = _files(staging)
     for rel in new:
         _check_free(out, rel, owned, name)           # nothing has moved yet: a refusal loses nothing
@@ -175,6 +176,7 @@ def _swap(staging: Path, out: Path, owned: dict[str, list[str]], name: str = "ou
                 os.replace(out / rel, old / rel)
             os.replace(staging / rel, out / rel)
         stale = [rel for rel in owned["files"] + owned["failed"] if rel not in new and _ours(out, rel, owned)]
+        stale = stale if prune else []
         for rel in stale:
             (out / rel).unlink()
             _prune(out, (out / rel).parent)
@@ -182,7 +184,8 @@ def _swap(staging: Path, out: Path, owned: dict[str, list[str]], name: str = "ou
         # this run neither wrote nor removed stays listed, so it stays ours
         now = _read_manifest(out, name)
         kept = [rel for rel in now["files"] if rel not in new and rel not in stale and _ours(out, rel, now)]
-        _write_manifest(out, {"files": new + kept, "failed": []})
+        failed = [] if prune else [rel for rel in now["failed"] if rel not in new and _ours(out, rel, now)]
+        _write_manifest(out, {"files": new + kept, "failed": failed})
     finally:
         shutil.rmtree(old, ignore_errors=True)
 
