@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from ..base.errors import InputError
+from ..base.progress import reporter
 
 EXTRA = "sim"
 TIMESTEP_S = 1e-3
@@ -269,3 +270,55 @@ def inverse_gap(trajectory, robot, rate_hz: float = 1000.0) -> np.ndarray:
     q, v, a = (s[k] for k in ("position", "velocity", "acceleration"))
     ours = dyn.torques(q, v, a)
     return np.abs(_inverse(mujoco, model, joints, q * DEG, v * DEG, a * DEG) - ours).max(axis=0)
+
+
+def vibration(env, k_ts, method: str | None = "recommended", seed: int | None = None, feed_forward: str = "rnea",
+              bandwidth_hz: float = 10.0, flexible: Flexible | None = None, window_s: float = 2.0,
+              progress=None) -> tuple[dict, list[dict]]:
+    """Each weighting solved and run with the payload on springs, then held for ``window_s``: the residual
+    vibration that the jerk term is there to reduce, measured rather than argued.
+
+    Parameters
+    ----------
+    env : alcpso.schema.Environment
+        A URDF arm with inertias and a payload (``[robot] payload_kg`` > 0).
+    k_ts : iterable of float
+        The weightings K_T, each solved by ``method`` (as ``alcpso.solvers.solve``, with ``seed``).
+    feed_forward, bandwidth_hz
+        As :func:`simulate`.
+    flexible : Flexible, optional
+        The payload's springs (default: ``Flexible()``).
+    window_s : float
+        The residual vibration is measured over this long after the motion ends.
+    progress : callable(str), optional
+        Told ``vibration [i/total] ...`` after every run (default: this module's logger).
+
+    Returns
+    -------
+    (dict, list of dict)
+        K_T -> :class:`Run`, and one row per K_T (its K_T, total time, jerk integral, feasibility, the peak
+        deflection during the motion, the residual RMS after it, the worst tracking error), in order;
+        ``alcpso.report.dynamics.vibration_table`` makes the table of them.
+    """
+    from ..solvers import solve
+    from ..task.problem import TimeJerkProblem
+
+    say = reporter(progress, __name__)
+    flexible = Flexible() if flexible is None else flexible
+    k_ts = list(k_ts)
+    runs, rows = {}, []
+    for i, kt in enumerate(k_ts, 1):
+        problem = TimeJerkProblem.from_environment(env, k_t=kt)
+        result = solve(problem, method, env, seed=seed)
+        trajectory = problem.trajectory(result.h)
+        run = simulate(trajectory, env.robot, feed_forward, bandwidth_hz, flexible, settle_s=window_s)
+        moving = run.times <= run.duration
+        runs[kt] = run
+        rows.append({"K_T": kt, "total time (s)": trajectory.duration, "jerk integral": result.jerk_integral,
+                     "feasible": result.feasible,
+                     "peak deflection (mm)": float(np.linalg.norm(run.deflection[moving], axis=1).max()),
+                     "residual rms (mm)": run.residual_mm(window_s),
+                     "max tracking error (deg)": float(run.tracking()["max"].max())})
+        say(f"vibration [{i}/{len(k_ts)}] K_T = {kt:g}: {trajectory.duration:.4g} s, residual "
+            f"{rows[-1]['residual rms (mm)']:.3g} mm")
+    return runs, rows

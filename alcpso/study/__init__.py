@@ -11,16 +11,20 @@ method over many seeds of one environment) is the grid of 07_robustness; its sum
 
 One module per part: ``jobs`` (the grid of Jobs and the one run of a Job; not named ``grid``, the
 name of its function), ``executors`` (where the runs go; the one module that knows Dask), ``table``
-(the table's files, resume), ``runner`` (``study`` and ``robustness``). pandas is imported inside the
-functions and Dask only where a cluster is asked for (``import alcpso`` stays light).
+(the table's files, resume), ``runner`` (``study`` and ``robustness``), and the sweeps of single
+notebooks: ``sweep`` (plan points, 09), ``tolerance`` (tolerances and placements, 13), ``scaling`` (wall
+time against n, 14). pandas is imported inside the functions and Dask only where a cluster is asked
+for (``import alcpso`` stays light).
 """
 
 from .executors import processes
 from .jobs import NAMES, RECORD, Job, execute, grid, one_line, run, seeds
 from .runner import robustness, study
+from .scaling import scaling_study
 from .sweep import plan_point_sweep
 from .table import COLUMNS, CSV, KEY, TABLE, flat, read, records, unflat
+from .tolerance import tolerance_study
 
 __all__ = ["COLUMNS", "CSV", "KEY", "NAMES", "RECORD", "TABLE", "Job", "execute", "flat", "grid", "one_line",
-           "plan_point_sweep",
-           "processes", "read", "records", "robustness", "run", "seeds", "study", "unflat"]
+           "plan_point_sweep", "processes", "read", "records", "robustness", "run", "scaling_study", "seeds", "study",
+           "tolerance_study", "unflat"]
