@@ -19,7 +19,7 @@ URDF = f"""<?xml version="1.0"?>
 <robot name="two_link">
   <link name="base"/>
   <link name="link1"><inertial><origin xyz="{R1} 0 0"/><mass value="{M1}"/>
-    <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="{I1}"/></inertial></link>
+    <inertia ixx="0.03" ixy="0" ixz="0" iyy="0.03" iyz="0" izz="{I1}"/></inertial></link>
   <link name="link2"><inertial><origin xyz="{R2} 0 0"/><mass value="{M2}"/>
     <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="{I2}"/></inertial></link>
   <link name="tip"/>

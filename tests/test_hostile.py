@@ -315,6 +315,52 @@ def test_a_link_that_shares_a_frame_name_is_still_its_own_link(tmp_path, links, 
     np.testing.assert_allclose(arm.forward(np.zeros(3)), [300.0, 0.0, 0.0], atol=1e-9)   # three 0.1 m hops
 
 
+INERTIAL = ('<inertial><mass value="{m}"/>'
+            '<inertia ixx="{ixx}" ixy="0" ixz="0" iyy="{iyy}" iyz="0" izz="{izz}"/></inertial>')
+URDF_UNPHYSICAL = {   # case: (what replaces l1's inertial, or a joint's part, needle)
+    "nan inertia": (INERTIAL.format(m=1, ixx="nan", iyy=1, izz=1), "<inertia ixx> = 'nan' is not finite"),
+    "inf inertia": (INERTIAL.format(m=1, ixx="inf", iyy=1, izz=1), "<inertia ixx> = 'inf' is not finite"),
+    "no inertia": ('<inertial><mass value="1"/></inertial>', "has no <inertia>"),
+    "no mass": ('<inertial><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>', "has no <mass>"),
+    "negative mass": (INERTIAL.format(m=-1, ixx=1, iyy=1, izz=1), "<mass value> = -1 kg"),
+    "huge mass": (INERTIAL.format(m="1e300", ixx=1, iyy=1, izz=1), "<mass value> = 1e+300 kg"),
+    "not psd": (INERTIAL.format(m=1, ixx=-1, iyy=1, izz=1), "is not positive semi-definite"),
+    "triangle": (INERTIAL.format(m=1, ixx=1, iyy=1, izz=3), "breaks the triangle inequality"),
+    "zero axis": ("axis", "<axis xyz> = '0 0 0' has no direction"),
+    "inverted range": ("limit", "<limit> has lower = 1.6 above upper = 1.5"),
+    "xacro": ("xacro", "is a xacro file"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(URDF_UNPHYSICAL))
+def test_an_unphysical_or_unexpanded_urdf_is_one_line_before_pinocchio(case, tmp_path, capsys):
+    """urdfdom would drop a bad inertia with a C++ line on stderr and go on; ours says what and where."""
+    part, needle = URDF_UNPHYSICAL[case]
+    env = urdf(tmp_path, CHAIN)
+    text = (tmp_path / "arm.urdf").read_text()
+    if part == "axis":
+        text = text.replace('<axis xyz="0 0 1"/>', '<axis xyz="0 0 0"/>', 1)
+    elif part == "limit":
+        text = text.replace('lower="-7" upper="7"', 'lower="1.6" upper="1.5"', 1)
+    elif part == "xacro":
+        text = text.replace('<robot name="t">', f'<robot name="t" xmlns:xacro="{"http://www.ros.org/wiki/xacro"}">'
+                            '<xacro:property name="l" value="0.1"/>')
+    else:
+        text = text.replace('<link name="l1"/>', f'<link name="l1">{part}</link>')
+    (tmp_path / "arm.urdf").write_text(text)
+    one_line(*run(capsys, "ik", "--env", env)[::2], needle)
+
+
+def test_a_physical_inertia_still_loads(tmp_path):
+    from alcpso.models.urdf import read_urdf
+
+    urdf(tmp_path, CHAIN)
+    text = (tmp_path / "arm.urdf").read_text()
+    text = text.replace('<link name="l1"/>', '<link name="l1">' + INERTIAL.format(m=2, ixx=1, iyy=1, izz=2) + '</link>')
+    (tmp_path / "arm.urdf").write_text(text)
+    read_urdf(tmp_path / "arm.urdf")                 # a flat disc: izz = ixx + iyy, the triangle's edge
+
+
 def test_a_huge_urdf_is_refused_quickly(tmp_path, capsys):
     links = 400_000
     body = "".join(f'<link name="l{i}"/>' for i in range(links))

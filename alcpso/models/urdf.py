@@ -4,16 +4,24 @@ movable joints between two links.
 Pinocchio builds the kinematics (``robot.URDFArm``); this module decides first, without it, whether a
 file is one that may be given to it: a regular file of bounded size, no DTD, a bounded number of links,
 every joint named and naming declared links, one parent per link, no cycle, and no coupled (mimic)
-joint on the chain. Each is a ValueError naming what is wrong.
+joint on the chain; every number finite, every inertia physical (a positive mass, a positive
+semi-definite inertia whose principal moments obey the triangle inequality), every joint axis of
+non-zero length and every joint range ordered; and not a xacro file still to be expanded. Each is a
+ValueError naming what is wrong, before Pinocchio or urdfdom (which would drop a bad inertia with a
+line of its own on stderr and go on) sees the file.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 MAX_URDF_LINKS = 10_000      # a URDF with more links (or joints) is refused before its graph is built
+MAX_MASS_KG = 1e5            # a link heavier than this is a typo (the largest arms weigh a few tonnes)
+MAX_LENGTH_M = 1e3           # an origin farther than this from its parent is a typo (mm given as m, say)
+XACRO = "http://www.ros.org/wiki/xacro"
 
 
 @dataclass(frozen=True)
@@ -60,6 +68,10 @@ def read_urdf(path) -> URDF:
                          "handles")
     if None in links or "" in links:
         raise ValueError(f"{path.name}: a <link> has no name")
+    if len(set(links)) != len(links):
+        twice = sorted({n for n in links if links.count(n) > 1})
+        raise ValueError(f"{path.name}: two links are named {twice[0]!r}")
+    _check_values(path, root)
     declared, joints, parent_of = set(links), set(), {}
     for j in root.findall("joint"):
         name = j.get("name")
@@ -88,6 +100,97 @@ def read_urdf(path) -> URDF:
                 raise ValueError(f"{path.name}: the joints form a cycle through link {at!r}; a URDF is a tree")
             seen.add(at)
     return URDF(root, parent_of, data)
+
+
+def _floats(path: Path, where: str, text: str | None, count: int, default: str | None = None) -> list[float]:
+    """``count`` finite numbers from an attribute's text; ValueError naming ``where`` if not."""
+    if text is None:
+        if default is None:
+            raise ValueError(f"{path.name}: {where} is missing")
+        text = default
+    try:
+        values = [float(v) for v in text.split()]
+    except ValueError:
+        raise ValueError(f"{path.name}: {where} = {text!r} is not {count} number(s)") from None
+    if len(values) != count:
+        raise ValueError(f"{path.name}: {where} = {text!r} has {len(values)} number(s), not {count}")
+    if not all(map(math.isfinite, values)):
+        raise ValueError(f"{path.name}: {where} = {text!r} is not finite")
+    return values
+
+
+def _check_origin(path: Path, where: str, element) -> None:
+    origin = element.find("origin")
+    if origin is None:
+        return
+    xyz = _floats(path, f"{where} <origin xyz>", origin.get("xyz"), 3, "0 0 0")
+    _floats(path, f"{where} <origin rpy>", origin.get("rpy"), 3, "0 0 0")
+    if max(map(abs, xyz)) > MAX_LENGTH_M:
+        raise ValueError(f"{path.name}: {where} <origin xyz> = {origin.get('xyz')!r} is more than {MAX_LENGTH_M:g} m "
+                         "away (a URDF is in metres)")
+
+
+def _check_inertial(path: Path, name: str, inertial) -> None:
+    """A link's mass and inertia as a body can have them."""
+    where = f"link {name!r} <inertial>"
+    _check_origin(path, where, inertial)
+    mass = inertial.find("mass")
+    if mass is None:
+        raise ValueError(f"{path.name}: {where} has no <mass>")
+    m, = _floats(path, f"{where} <mass value>", mass.get("value"), 1)
+    if not 0.0 <= m <= MAX_MASS_KG:
+        raise ValueError(f"{path.name}: {where} <mass value> = {m:g} kg; a link's mass is in [0, {MAX_MASS_KG:g}] kg")
+    element = inertial.find("inertia")
+    if element is None:
+        raise ValueError(f"{path.name}: {where} has no <inertia> (give ixx ixy ixz iyy iyz izz, kg m²)")
+    keys = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+    v = dict(zip(keys, (_floats(path, f"{where} <inertia {k}>", element.get(k), 1)[0] for k in keys)))
+    moments = _eigenvalues(v)
+    scale = max(1e-12, max(abs(x) for x in v.values()))
+    if moments[0] < -1e-9 * scale:
+        raise ValueError(f"{path.name}: {where} <inertia> is not positive semi-definite (principal moments "
+                         f"{', '.join(f'{x:.4g}' for x in moments)} kg m²): no body has it")
+    if moments[0] + moments[1] < moments[2] * (1 - 1e-6) - 1e-9 * scale:
+        raise ValueError(f"{path.name}: {where} <inertia> breaks the triangle inequality of principal moments "
+                         f"({moments[0]:.4g} + {moments[1]:.4g} < {moments[2]:.4g} kg m²): no body has it")
+
+
+def _eigenvalues(v: dict) -> list[float]:
+    import numpy as np
+
+    m = np.array([[v["ixx"], v["ixy"], v["ixz"]], [v["ixy"], v["iyy"], v["iyz"]], [v["ixz"], v["iyz"], v["izz"]]])
+    return sorted(float(x) for x in np.linalg.eigvalsh(m))
+
+
+def _check_values(path: Path, root) -> None:
+    """Every number a solver or Pinocchio reads: finite and physical; a xacro file is refused."""
+    if root.tag.startswith("{") or any(e.tag.startswith(f"{{{XACRO}}}") for e in root.iter()) \
+            or any("${" in (v or "") for e in root.iter() for v in e.attrib.values()):
+        raise ValueError(f"{path.name}: is a xacro file (xacro elements or ${{...}} values); expand it first "
+                         "(xacro file.urdf.xacro > file.urdf) and give the URDF it writes")
+    for link in root.findall("link"):
+        inertial = link.find("inertial")
+        if inertial is not None:
+            _check_inertial(path, link.get("name"), inertial)
+    for j in root.findall("joint"):
+        where = f"joint {j.get('name')!r}"
+        _check_origin(path, where, j)
+        if j.get("type") in ("revolute", "continuous", "prismatic"):
+            axis = _floats(path, f"{where} <axis xyz>", j.find("axis").get("xyz") if j.find("axis") is not None
+                           else None, 3, "1 0 0")
+            if math.hypot(*axis) < 1e-9:
+                raise ValueError(f"{path.name}: {where} <axis xyz> = {j.find('axis').get('xyz')!r} has no direction")
+        limit = j.find("limit")
+        if limit is not None and j.get("type") in ("revolute", "prismatic"):
+            lo, = _floats(path, f"{where} <limit lower>", limit.get("lower"), 1, "0")
+            hi, = _floats(path, f"{where} <limit upper>", limit.get("upper"), 1, "0")
+            if lo > hi:
+                raise ValueError(f"{path.name}: {where} <limit> has lower = {lo:g} above upper = {hi:g}")
+            for key in ("effort", "velocity"):
+                if limit.get(key) is not None:
+                    x, = _floats(path, f"{where} <limit {key}>", limit.get(key), 1)
+                    if x < 0:
+                        raise ValueError(f"{path.name}: {where} <limit {key}> = {x:g} is negative")
 
 
 def urdf_chain(path, base_link: str, tip_link: str) -> list[str]:
