@@ -184,10 +184,12 @@ def test_budget_reached_exits_3_naming_the_worst_place(cli, tmp_path):
 
 
 @pytest.mark.parametrize("extra, flag, match", [
-    ("", ["--deviation-mm", "0"], "--deviation-mm must be a finite number > 0, got 0.0"),
-    ("", ["--deviation-mm", "-1"], "--deviation-mm must be a finite number > 0"),
-    ("", ["--deviation-mm", "nan"], "--deviation-mm must be a finite number > 0, got nan"),
-    ("", ["--deviation-mm", "inf"], "--deviation-mm must be a finite number > 0, got inf"),
+    ("", ["--deviation-mm", "0"], "--deviation-mm must be a number in (0, 1e+12] mm, got 0.0"),
+    ("", ["--deviation-mm", "-1"], "--deviation-mm must be a number in (0, 1e+12] mm"),
+    ("", ["--deviation-mm", "nan"], "--deviation-mm must be a number in (0, 1e+12] mm, got nan"),
+    ("", ["--deviation-mm", "inf"], "--deviation-mm must be a number in (0, 1e+12] mm, got inf"),
+    ("", ["--deviation-mm", "1e300"], "--deviation-mm must be a number in (0, 1e+12] mm, got 1e+300"),
+    ("max_plan_points = 50\n", [], "[path] max_plan_points is the budget of the refinement"),
     ("", ["--deviation-mm", "0.01"], "--deviation-mm = 0.01 mm cannot be met: it is below [ik] tolerance_mm = 0.1"),
     ("deviation_mm = 0.05\n", [], "[path] deviation_mm = 0.05 mm cannot be met"),
     ("deviation_mm = nan\n", [], "[path] deviation_mm must be finite"),
@@ -203,6 +205,12 @@ def test_bad_tolerance_input(cli, tmp_path, extra, flag, match):
     code, stdout, err = cli("solve", "--env", f, *flag, "--csv", out)
     assert code == 2 and match in err and "Traceback" not in err, err
     assert len(err.strip().splitlines()) == 1 and not out.exists()
+
+
+def test_too_many_plan_points_to_refine_from_names_plan_points(cli, tmp_path):
+    f = write(tmp_path, open(CIRCLE).read().replace("plan_points = 13\n", "plan_points = 1000\ndeviation_mm = 1.0\n"))
+    code, _, err = cli("solve", "--env", f)
+    assert code == 2 and "[path] plan_points must be at most 999 for a refinement to start from" in err, err
 
 
 def test_deviation_with_a_table_or_without_a_robot(cli, tmp_path):

@@ -100,11 +100,29 @@ def urdf_env(**changes):
     ("limits__torque_nm", [40.0, float("nan"), 40.0, 40.0, 40.0, 40.0], "torque_nm[1] must be finite"),
     ("robot__gravity_m_s2", [0.0, -9.81], "gravity_m_s2 needs 3 values"),
     ("robot__payload_kg", -2.0, "payload_kg must be >= 0"),
+    ("robot__payload_kg", 1e12, "payload_kg must be at most 10000 kg, got 1e+12"),
+    ("robot__gravity_m_s2", [0.0, 0.0, -1e12], "gravity_m_s2 has magnitude 1e+12 m/s², more than 100"),
+    ("robot__payload_com_mm", [0.0, 0.0, 1e9], "payload_com_mm must be within 10000 mm of the tip"),
 ])
 def test_bad_dynamics_keys_name_the_key(key, value, said):
     folder = problems.suite()[0].parent
     with pytest.raises(InputError, match=re.escape(said)):
-        environment.from_dict(urdf_env(**{key: value}), file=folder / "x.toml")
+        environment.from_dict(urdf_env(**{"robot__payload_kg": 1.0, key: value}), file=folder / "x.toml")
+
+
+def test_a_payload_without_its_mass_or_without_inertias_is_refused(tmp_path):
+    folder = problems.suite()[0].parent
+    raw = urdf_env()
+    raw["robot"].pop("payload_kg", None)
+    raw["robot"]["payload_com_mm"] = [0.0, 0.0, 50.0]
+    with pytest.raises(InputError, match=re.escape("payload_com_mm places a payload; give its mass, payload_kg")):
+        environment.from_dict(raw, file=folder / "x.toml")
+    bare = urdf_env(robot__urdf="../robots/ur5.urdf", robot__payload_kg=1.0)     # the UR5 without inertias
+    raw = {k: v for k, v in bare.items()}
+    raw["limits"] = {k: v for k, v in raw["limits"].items() if k != "torque_nm"}
+    with pytest.raises(InputError, match=r"\[robot\] payload_kg is for the torques of an arm with inertias, "
+                                         r"and ur5.urdf has no <inertial>"):
+        environment.from_dict(raw, file=folder / "x.toml")
 
 
 def test_torque_limits_on_a_planar_arm_are_refused():

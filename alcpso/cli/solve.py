@@ -109,11 +109,12 @@ def _run(args) -> int:
 
     from ..base.outputs import STDOUT, target
     from ..solvers import solve
-    from ..task.environment import check_alpha, check_k_t, check_seed, with_deviation
+    from ..task.environment import check_alpha, check_budget_used, check_k_t, check_seed, with_deviation
 
     env = environment(args)
     if args.deviation_mm is not None:
         env = with_deviation(env, args.deviation_mm, "--deviation-mm")
+    check_budget_used(env)
     refining = _refining(env)
     if refining:         # the plan points come from the refinement: check the flags, solve nothing yet
         k_t = None if args.kt is None else check_k_t(args.kt, "--kt")

@@ -38,6 +38,7 @@ from ...schema import (
     Waypoints,
     describe,
 )
+from .path_tolerance import check_budget_used as check_budget_used
 from .path_tolerance import check_tolerance
 from .path_tolerance import with_deviation as with_deviation
 from .robot_section import fit_ik

@@ -9,6 +9,7 @@ from dataclasses import replace
 from ...base.errors import InputError
 from ...schema import (
     DEFAULT_MAX_PLAN_POINTS,
+    MAX_MAGNITUDE,
     MAX_PLAN_POINTS,
     MIN_H,
     Environment,
@@ -18,7 +19,7 @@ from ...schema import (
     Waypoints,
 )
 
-__all__ = ["check_tolerance", "with_deviation"]
+__all__ = ["check_budget_used", "check_tolerance", "with_deviation"]
 
 
 def check_tolerance(where: str, path: Path | Segments, ik: IKSettings, waypoints: Waypoints,
@@ -26,10 +27,10 @@ def check_tolerance(where: str, path: Path | Segments, ik: IKSettings, waypoints
     """The tolerance keys of [path] checked against each other and the task; ``max_plan_points``
     filled in when a tolerance is given. ``label`` is what a bad ``deviation_mm`` is called."""
     d, o = path.deviation_mm, path.orientation_deviation_deg
-    if d is not None and not (isinstance(d, numbers.Real) and 0 < d < float("inf")):
-        raise InputError(f"{where}: {label} must be a finite number > 0, got {d!r}")
-    if d is None and o is None and path.max_plan_points is None:
-        return path
+    if d is not None and not (isinstance(d, numbers.Real) and 0 < d <= MAX_MAGNITUDE):
+        raise InputError(f"{where}: {label} must be a number in (0, {MAX_MAGNITUDE:g}] mm, got {d!r}")
+    if d is None and o is None:
+        return path                  # max_plan_points alone: a budget for --deviation-mm (check_budget_used)
     what = label if d is not None else "[path] orientation_deviation_deg"
     if waypoints.source == "table" and (d is not None or o is not None):
         raise InputError(f"{where}: {what} needs [waypoints] source = \"ik\": with source = \"table\" "
@@ -47,9 +48,22 @@ def check_tolerance(where: str, path: Path | Segments, ik: IKSettings, waypoints
         raise InputError(f"{where}: [path] max_plan_points ({most}) must be at least plan_points "
                          f"({path.plan_points}), where the refinement starts")
     if most > MAX_PLAN_POINTS:
-        raise InputError(f"{where}: [path] max_plan_points must be at most {MAX_PLAN_POINTS} (the solver's "
-                         f"problem grows with it and T_m / n must stay above {MIN_H:g} s), got {most}")
+        key = "max_plan_points" if path.max_plan_points is not None else "plan_points"
+        raise InputError(f"{where}: [path] {key} must be at most {MAX_PLAN_POINTS} for a refinement to start "
+                         f"from (the solver's problem grows with it and T_m / n must stay above {MIN_H:g} s), "
+                         f"got {most}")
     return replace(path, max_plan_points=most)
+
+
+def check_budget_used(env: Environment) -> None:
+    """A ``[path] max_plan_points`` that no refinement will use is a mistake worth one line: it is the
+    budget of the refinement that deviation_mm or orientation_deviation_deg asks for."""
+    path = env.path
+    if (path is not None and getattr(path, "max_plan_points", None) is not None and path.deviation_mm is None
+            and path.orientation_deviation_deg is None):
+        raise InputError(f"{env.source}: [path] max_plan_points is the budget of the refinement that deviation_mm "
+                         "or orientation_deviation_deg asks for, and neither is given; give one (or "
+                         "--deviation-mm), or remove max_plan_points")
 
 
 def with_deviation(env: Environment, deviation_mm: float, label: str = "deviation_mm") -> Environment:

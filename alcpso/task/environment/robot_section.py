@@ -6,16 +6,20 @@ and task rows are sized by the arm's joints and the dimension of its tip.
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 from pathlib import Path as FilePath
 from typing import Any
 
 from ...base.errors import InputError
-from ...models.urdf import urdf_chain
+from ...models.urdf import read_urdf, urdf_chain
 from ...schema import IKSettings, Robot
 from .values import number, variant, vector
 
 ORIENTATION_WEIGHT = 1e6        # default task weight of an orientation row, mm²/rad²
+MAX_GRAVITY_M_S2 = 100.0        # ten g: more is a typo (or mm/s²)
+MAX_PAYLOAD_KG = 1e4            # the largest industrial arms carry about 2.3 t
+MAX_PAYLOAD_OFFSET_MM = 1e4
 
 _MODELS = {"planar": ("link_lengths_mm", "start_deg"), "dh": ("dh", "start_deg"),
            "urdf": ("urdf", "base_link", "tip_link", "start_deg", "gravity_m_s2", "payload_kg", "payload_com_mm")}
@@ -54,10 +58,25 @@ def robot(where: str, t: dict[str, Any], folder: FilePath) -> Robot:
     extra: dict[str, Any] = {}
     if "gravity_m_s2" in t:
         extra["gravity_m_s2"] = vector(where, "robot", "gravity_m_s2", t["gravity_m_s2"], length=3)
+        if math.hypot(*extra["gravity_m_s2"]) > MAX_GRAVITY_M_S2:
+            raise InputError(f"{where}: [robot] gravity_m_s2 has magnitude {math.hypot(*extra['gravity_m_s2']):g} "
+                             f"m/s², more than {MAX_GRAVITY_M_S2:g} (ten g); Earth's is 9.81")
     if "payload_kg" in t:
         extra["payload_kg"] = number(where, "robot", "payload_kg", t["payload_kg"], nonnegative=True)
+        if extra["payload_kg"] > MAX_PAYLOAD_KG:
+            raise InputError(f"{where}: [robot] payload_kg must be at most {MAX_PAYLOAD_KG:g} kg, "
+                             f"got {extra['payload_kg']:g}")
     if "payload_com_mm" in t:
+        if "payload_kg" not in t:
+            raise InputError(f"{where}: [robot] payload_com_mm places a payload; give its mass, payload_kg, too")
         extra["payload_com_mm"] = vector(where, "robot", "payload_com_mm", t["payload_com_mm"], length=3)
+        if max(map(abs, extra["payload_com_mm"])) > MAX_PAYLOAD_OFFSET_MM:
+            raise InputError(f"{where}: [robot] payload_com_mm must be within {MAX_PAYLOAD_OFFSET_MM:g} mm of "
+                             f"the tip, got {list(extra['payload_com_mm'])}")
+    if extra and not any(link.find("inertial") is not None for link in read_urdf(urdf).root.findall("link")):
+        key = next(k for k in _DYNAMICS if k in t)
+        raise InputError(f"{where}: [robot] {key} is for the torques of an arm with inertias, and "
+                         f"{urdf.name} has no <inertial>: remove {key}, or use a URDF with inertias")
     return Robot((), start, model="urdf", urdf=str(urdf), base_link=t["base_link"], tip_link=t["tip_link"],
                  **extra)
 
