@@ -135,16 +135,17 @@ def test_torque_limits_on_a_planar_arm_are_refused():
         environment.from_dict(raw)
 
 
-def test_a_limit_below_the_gravity_torque_exits_3_naming_joint_and_plan_point(tmp_path, capsys):
+@pytest.mark.parametrize("refine", [[], ["--deviation-mm", "1"]])
+def test_a_limit_below_the_gravity_torque_exits_3_naming_joint_and_plan_point(tmp_path, capsys, refine):
+    """Known before any solve, also when refining (it ran six infeasible rounds and blamed jerk)."""
     folder = problems.suite()[0].parent
     text = (folder / "ur5_torque.toml").read_text().replace(
         "torque_nm = [40.0, 36.0, 32.0, 12.0, 12.0, 12.0]", "torque_nm = [40.0, 20.0, 32.0, 12.0, 12.0, 12.0]")
-    env = folder / "_static_test.toml"      # beside the suite, so the URDF path resolves
-    try:
-        env.write_text(text)
-        out = tmp_path / "never.csv"
-        assert main(["solve", "--env", str(env), "--kt", "1", "--csv", str(out)]) == 3
-    finally:
-        env.unlink()
+    text = text.replace('"../robots/', f'"{folder.parent / "robots"}/')
+    env = tmp_path / "static.toml"
+    env.write_text(text)
+    out = tmp_path / "never.csv"
+    assert main(["solve", "--env", str(env), "--kt", "1", "--csv", str(out), *refine]) == 3
     err = capsys.readouterr().err
-    assert "plan point 1" in err and "joint 2" in err and not out.exists()
+    said = [line for line in err.splitlines() if line.startswith("alcpso:")]
+    assert len(said) == 1 and "plan point 1" in said[0] and "joint 2" in said[0] and not out.exists(), err

@@ -3,7 +3,7 @@
 ``InputError`` is a user's mistake (a file, a key, an argument): the CLI prints it as one line and
 exits 2. ``NotebookFailed`` is a notebook of ``alcpso reproduce`` that raised: exit 1, naming it and
 the cell. An infeasible solve is not an error: its Result says so (``feasible``, ``message``) and the
-CLI exits 3.
+CLI exits 3; ``Infeasible`` is a task that no timing can satisfy, known before any solve (exit 3 too).
 """
 
 
@@ -17,3 +17,7 @@ class InputError(AlcpsoError, ValueError):
 
 class NotebookFailed(AlcpsoError, RuntimeError):
     """A notebook raised; the message names it and the cell, and where its executed copy is."""
+
+
+class Infeasible(AlcpsoError):
+    """A task that no timing can satisfy, known before solving; the message says which limit and where."""

@@ -11,7 +11,7 @@ from __future__ import annotations
 import errno
 import sys
 
-from ..base.errors import InputError
+from ..base.errors import Infeasible, InputError
 from . import evaluate, ik, pareto, reproduce, solve, study
 from .common import EXIT_INFEASIBLE, EXIT_INPUT, EXIT_INTERRUPTED, EXIT_OK, Parser, show_progress
 
@@ -39,6 +39,9 @@ def main(argv: list[str] | None = None) -> int:
     except InputError as e:
         print(f"alcpso: error: {e}", file=sys.stderr)
         return EXIT_INPUT
+    except Infeasible as e:              # known before any solve: no timing meets the limits
+        print(f"alcpso: {e}", file=sys.stderr)
+        return EXIT_INFEASIBLE
     except BrokenPipeError:
         return EXIT_OK
     except KeyboardInterrupt:

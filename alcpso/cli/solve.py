@@ -74,22 +74,6 @@ def peak_torques(dynamics, trajectory):
     return np.abs(along(dynamics, trajectory.sample(1000.0)[1])).max(axis=0)
 
 
-def _static_check(prob) -> None:
-    """A torque limit below the torque that holds a plan point still cannot be met by any timing."""
-    import numpy as np
-
-    need = np.abs(prob.dynamics.static(prob.waypoints.T))            # (plan points, N)
-    over = need > np.asarray(prob.limits.torque_nm)
-    if over.any():
-        k, j = np.argwhere(over)[0]
-        raise Infeasible(f"no feasible point: holding plan point {k + 1} still against gravity takes "
-                         f"{need[k, j]:.4g} N m at joint {j + 1}, above its torque_nm {prob.limits.torque_nm[j]:g}")
-
-
-class Infeasible(Exception):
-    """A task that no timing can satisfy, known before solving."""
-
-
 def _refining(env) -> bool:
     return env.path is not None and (env.path.deviation_mm is not None or
                                      env.path.orientation_deviation_deg is not None)
@@ -97,19 +81,12 @@ def _refining(env) -> bool:
 
 def run(args) -> int:
     """``alcpso solve``: one solve of the task, with its checks and the outputs asked for."""
-    try:
-        return _run(args)
-    except Infeasible as e:
-        print(f"alcpso: {e}", file=sys.stderr)
-        return EXIT_INFEASIBLE
-
-
-def _run(args) -> int:
     from types import SimpleNamespace
 
     from ..base.outputs import STDOUT, target
     from ..solvers import solve
     from ..task.environment import check_alpha, check_budget_used, check_k_t, check_seed, with_deviation
+    from ..task.torques import check_static
 
     env = environment(args)
     if args.deviation_mm is not None:
@@ -140,8 +117,8 @@ def _run(args) -> int:
     report = sys.stderr if STDOUT in (args.csv, args.rrd) else sys.stdout
     from ..models.dynamics import maybe
 
-    if not refining and prob.torque_limited:
-        _static_check(prob)
+    if not refining:
+        check_static(prob)
     refined = None
     with heartbeat(f"solve ({args.method or 'default'})"):
         if refining:

@@ -26,6 +26,7 @@ from ..base.errors import InputError
 from ..base.progress import reporter
 from ..task import accuracy, waypoints
 from ..task.problem import TimeJerkProblem
+from ..task.torques import check_static
 
 PLACEMENTS = ("adaptive", "uniform")
 # The most pieces one interval is cut into in one round (the error estimate is rough far from the answer).
@@ -201,6 +202,7 @@ def refine(env, *, k_t: float | None = None, alpha: float | None = None, method:
     while True:
         joints = read(u)
         prob = TimeJerkProblem.from_environment(env, k_t=k_t, alpha=alpha, waypoints=joints)
+        check_static(prob)               # a hold no timing meets: stop now, not after every round
         if x0 is not None:
             x0 = np.clip(x0, 1e-3 * x0.mean(), None)
         result = solve(prob, method, env, seed=seed, x0=x0 if warm else None)

@@ -18,6 +18,21 @@ DENSE = 50          # from here on, fewer samples per interval (each interval is
 MARGIN = 0.995      # each sample is held to MARGIN times its limit
 
 
+def check_static(problem) -> None:
+    """Infeasible when holding a plan point still against gravity already takes more than a joint's torque
+    limit: no timing can meet it, and more plan points only add such holds (so a refinement stops too)."""
+    from ..base.errors import Infeasible
+
+    if problem.dynamics is None or problem.limits.torque_nm is None:
+        return
+    need = np.abs(problem.dynamics.static(problem.waypoints.T))            # (plan points, N)
+    over = need > np.asarray(problem.limits.torque_nm)
+    if over.any():
+        k, j = np.argwhere(over)[0]
+        raise Infeasible(f"no feasible point: holding plan point {k + 1} still against gravity takes "
+                         f"{need[k, j]:.4g} N m at joint {j + 1}, above its torque_nm {problem.limits.torque_nm[j]:g}")
+
+
 def points(intervals: int) -> int:
     """Torque samples per interval of a task with this many intervals: POINTS up to DENSE intervals, then
     fewer, about POINTS * DENSE in all, at least 2 per interval. On a UR5 path of 200 intervals, 2 samples
