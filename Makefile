@@ -20,13 +20,16 @@ install: $(STAMP)
 reproduce: $(STAMP)
 	$(BIN)/alcpso reproduce --out reports
 
+# Tests run on every core, up to four (pytest-xdist); a file stays on one worker (tests/conftest.py).
+PARALLEL := -n auto --maxprocesses=4 --dist loadgroup
+
 # Everything, as CI runs it: the linter, then every test (notebooks included).
 test: lint
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest $(PARALLEL)
 
 # The edit-test loop: every test but the ones marked slow (notebooks, clusters, subprocess-heavy runs).
 test-fast: lint
-	$(BIN)/python -m pytest -m "not slow"
+	$(BIN)/python -m pytest $(PARALLEL) -m "not slow"
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

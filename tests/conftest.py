@@ -72,3 +72,14 @@ def cli():
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
+
+
+def pytest_collection_modifyitems(config, items):
+    """Under pytest-xdist (``make test``: ``--dist loadgroup``) a file's tests stay on one worker, so that
+    its module fixtures run once; test_any_task's notebook-suite runs, a minute each, spread out."""
+    if not config.pluginmanager.hasplugin("xdist"):
+        return
+    for item in items:
+        path = item.nodeid.split("::")[0]
+        if not path.endswith("test_any_task.py"):
+            item.add_marker(pytest.mark.xdist_group(path))

@@ -1,5 +1,5 @@
-"""The notebook suite on tasks that are not the paper's: the README's example arm and every environment
-file in data/. Each notebook's code runs as `alcpso reproduce` would run it (the same plan, the same
+"""The notebook suite on tasks that are not the paper's: the README's example arm and a task file of each
+kind in data/ (KINDS). Each notebook's code runs as `alcpso reproduce` would run it (the same plan, the same
 parameters, a small budget), but in this process, so that a dozen tasks cost seconds, not a kernel
 start per notebook; tests/test_notebooks.py runs the same notebooks through papermill. What does not
 apply to a task is a printed line, never an exception, and the paper's columns appear only for the
@@ -18,7 +18,7 @@ import pytest
 
 from alcpso import load, reproduce
 from alcpso.base import resources
-from alcpso.task import paper, problems
+from alcpso.task import paper
 
 pytestmark = pytest.mark.slow  # the notebooks on tasks other than the paper's
 
@@ -45,16 +45,31 @@ def readme_example(tmp_path: Path) -> Path:
     return f
 
 
+# One task file of each kind runs every notebook; the others are the same kind at another size or with
+# other numbers (test_problems reads every file, test_recommended solves every one).
+KINDS = {
+    "paper": "the paper's task, from a file",
+    "circle_13": "the paper's arm on its circle, not the paper's plan points (circle_25, circle_49 alike)",
+    "planar4_line": "a 4-joint planar arm on a line",
+    "puma560_circle": "a DH arm on a circle in space",
+    "ur5_polyline": "a URDF arm on a blended polyline",
+    "ur5_torque": "a URDF arm with inertias, torque limits and a payload (12_dynamics runs)",
+    "random_6x10": "a joint-space table, 6 joints, no robot (random_6x25, five_joint alike)",
+    "zhao2022_6x6": "a published joint-space table (yu2025_6x4 alike)",
+}
+
+
 def environments_in_data() -> list:
-    """Every environment file in data/; the dense tasks (problems.DENSE, hundreds of intervals) and the real
-    arms' (problems.ROBOTS, seconds a solve) as skips: every notebook at that size is a benchmark
-    (14_scaling, benchmarks/scaling.py and benchmarks/robot_tasks.py cover them, tests/test_robot_tasks.py
-    the Panda's command)."""
+    """The task files of KINDS, and any other environment file in data/ outside the suite's problems/.
+    The dense tasks (problems.DENSE, hundreds of intervals) and the Panda (problems.ROBOTS) are
+    benchmarks: 14_scaling, benchmarks/scaling.py and benchmarks/robot_tasks.py run them."""
     out = []
     for p in sorted(p for p in resources.data().rglob("*.toml") if "[limits]" in p.read_text(encoding="utf-8")):
-        skip = p.parent.name == "problems" and p.stem in problems.DENSE + problems.ROBOTS
-        out.append(pytest.param(p, marks=pytest.mark.skip(reason="dense or real-arm task: a benchmark covers it"))
-                   if skip else p)
+        if p.parent.name == "problems" and p.stem not in KINDS:
+            continue
+        out.append(p)
+    missing = set(KINDS) - {p.stem for p in out}
+    assert not missing, f"KINDS names task files that data/problems/ lacks: {sorted(missing)}"
     return out
 
 
@@ -78,6 +93,8 @@ def run_suite(env_file: Path, out: Path) -> dict[str, str]:
                 exec(compile("".join(cell["source"]), f"{job.output}[{i}]", "exec"), ns)
                 if "parameters" in cell["metadata"].get("tags", []):
                     ns.update(job.parameters, out_dir=str(out), workers=1, **PARAMETERS.get(job.notebook, {}))
+                    if job.notebook == "11_pareto":
+                        ns["other_env"] = str(env_file)          # the task's own front only
         plt.close("all")
         printed[job.output] = buf.getvalue()
     return printed
@@ -104,7 +121,7 @@ def test_the_readme_example_arm_runs_every_notebook(tmp_path):
 
 
 @pytest.mark.parametrize("env_file", environments_in_data(), ids=lambda p: str(p.relative_to(resources.data())))
-def test_every_environment_in_data_runs_every_notebook(tmp_path, env_file):
+def test_each_kind_of_task_runs_every_notebook(tmp_path, env_file):
     out = tmp_path / "out"
     printed = run_suite(env_file, out)
     if not paper.is_papers_task(load(env_file)):
