@@ -75,11 +75,12 @@ def rng():
 
 
 def pytest_collection_modifyitems(config, items):
-    """Under pytest-xdist (``make test``: ``--dist loadgroup``) a file's tests stay on one worker, so that
-    its module fixtures run once; test_any_task's notebook-suite runs, a minute each, spread out."""
+    """Under pytest-xdist (``make test``: ``--dist loadgroup``) the tests of a file that share a module
+    fixture stay on one worker, so that it runs once; every other test goes wherever a worker is free."""
     if not config.pluginmanager.hasplugin("xdist"):
         return
     for item in items:
-        path = item.nodeid.split("::")[0]
-        if not path.endswith("test_any_task.py"):
-            item.add_marker(pytest.mark.xdist_group(path))
+        info = getattr(item, "_fixtureinfo", None)
+        defs = info.name2fixturedefs if info is not None else {}
+        if any(d and d[-1].scope == "module" for d in defs.values()):
+            item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::")[0]))
