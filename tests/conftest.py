@@ -47,6 +47,15 @@ def write(folder, text, name="env.toml") -> Path:
     return p
 
 
+@pytest.fixture(autouse=True, scope="session")
+def progress_on_stderr():
+    """The library's progress lines on stderr, as the command line shows them (``cli.main`` does this
+    once per process): a test's stderr then reads the same whichever test ran first in its worker."""
+    from alcpso.cli.common import show_progress
+
+    show_progress()
+
+
 @pytest.fixture(scope="session")
 def env():
     return environment.load()
