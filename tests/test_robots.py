@@ -271,6 +271,31 @@ def test_deviation_from_a_chord_in_closed_form():
     assert d.between == (1, 2)
 
 
+def test_deviation_sees_a_stretch_the_tool_skipped():
+    """A path out to B and back to A with plan points at its two ends only (both A): the joints never
+    move, the tip stays at A, on the path as a set (distance 0), yet it never went the 100 mm to B."""
+    arm = PlanarArm((500.0,))
+    back = paths.Polyline(((500.0, 0.0), (500.0, 100.0), (500.0, 0.0)), ramp_mm=10.0, ramp_time_s=1.0,
+                          plan_points=2)
+    traj = one_link_problem([0.0, 0.0]).trajectory(np.array([0.5, 1.0, 0.5]))
+    d = accuracy.path_deviation(traj, arm, back, parameters=back.plan_parameters(), rate_hz=1000.0)
+    assert d.distance_mm.max() < 1e-9                      # the nearest-point measure is blind
+    assert d.gap_mm.tolist() == pytest.approx([100.0], abs=1e-9)
+    assert d.max_mm == pytest.approx(100.0, abs=1e-9) and d.between == (1, 2)
+
+
+def test_deviation_of_a_trace_that_covers_its_stretch_is_the_distance():
+    """Where the tool covers the path, both ways agree with the distance to the path (the chord case):
+    the stretch's check adds nothing beyond the sampling of a smooth curve."""
+    L, a, b = 800.0, 10.0, 70.0
+    arm = PlanarArm((L,))
+    ends = [L * np.array([np.cos(np.deg2rad(x)), np.sin(np.deg2rad(x))]) for x in (a, b)]
+    chord = paths.Polyline((tuple(ends[0]), tuple(ends[1])), ramp_mm=10.0, ramp_time_s=1.0, plan_points=2)
+    traj = one_link_problem([a, b]).trajectory(np.array([1.0, 2.0, 0.7]))
+    d = accuracy.path_deviation(traj, arm, chord, parameters=chord.plan_parameters())
+    assert d.gap_mm[0] == pytest.approx(d.distance_mm.max(), rel=1e-4)
+
+
 def test_deviation_of_the_papers_task(env, paper_problem):
     """Table 1's plan points at the paper's K_T = 1 times (Table 2): the tip strays tens of mm."""
     from alcpso.task import paper

@@ -49,6 +49,47 @@ def dh_frames(q_deg, dh):
     return T
 
 
+def test_a_path_out_and_back_is_refined_until_the_tool_reaches_its_corner(tmp_path):
+    """Four plan points on a path out to B and back: points 2 and 3 are one place, so the tool turns
+    back 50 mm short of B while staying on the line. The refinement must see that and add plan points
+    until the tool, checked here by its own kinematics at 1 kHz, comes within D of the corner."""
+    links, start = np.array([400.0, 300.0]), [20.0, 60.0]
+    a = planar_tip(np.array(start), links)
+    b = a - 100.0
+    env = environment.load(write(tmp_path, f"""
+        [robot]
+        model = "planar"
+        link_lengths_mm = [400.0, 300.0]
+        start_deg = {start}
+        [path]
+        kind = "polyline"
+        points_mm = [{a.tolist()}, {b.tolist()}, {a.tolist()}]
+        ramp_mm = 20.0
+        ramp_time_s = 0.5
+        plan_points = 4
+        deviation_mm = 1.0
+        max_plan_points = 60
+        [ik]
+        task = "position"
+        [waypoints]
+        source = "ik"
+        [limits]
+        velocity_deg_s = 30.0
+        acceleration_deg_s2 = 60.0
+        jerk_deg_s3 = 200.0
+        total_time_s = 60.0
+        [objective]
+        alpha = 100.0
+        k_t = [1.0]
+        """))
+    r = tolerance.refine(env, k_t=1.0, progress=None)
+    assert r.rounds[0].max_mm > 20.0                     # round 1 skipped most of the way to B
+    assert r.met and r.result.feasible and r.plan_points > 4
+    _, q = dense_joints(r.problem.trajectory(r.result.h))
+    tip = planar_tip(q, links)
+    assert np.linalg.norm(tip - b, axis=1).min() <= 1.0
+
+
 def test_paper_circle_meets_d_by_an_independent_check():
     env = environment.with_deviation(environment.load(CIRCLE, overrides={"path": {"plan_points": 7}}), 1.0)
     r = tolerance.refine(env, k_t=0.5, progress=None)
@@ -57,7 +98,8 @@ def test_paper_circle_meets_d_by_an_independent_check():
     tip = planar_tip(q, np.array(env.robot.link_lengths_mm))
     dist = np.abs(np.linalg.norm(tip - np.array(env.path.center_mm), axis=1) - env.path.radius_mm)
     assert dist.max() <= 1.0
-    assert dist.max() == pytest.approx(r.deviation.max_mm, abs=1e-6)
+    assert dist.max() <= r.deviation.max_mm + 1e-6          # the two-way check adds, never takes away
+    assert dist.max() == pytest.approx(r.deviation.max_mm, rel=1e-3)
     # the rounds: the first uniform at 7 plan points and over D, the last within it
     assert r.rounds[0].plan_points == 7 and r.rounds[0].max_mm > 1.0 and r.rounds[-1].max_mm <= 1.0
     assert r.plan_times_s.size == r.plan_points and r.parameters[0] == 0 and r.parameters[-1] == 360
@@ -205,6 +247,16 @@ def test_bad_tolerance_input(cli, tmp_path, extra, flag, match):
     code, stdout, err = cli("solve", "--env", f, *flag, "--csv", out)
     assert code == 2 and match in err and "Traceback" not in err, err
     assert len(err.strip().splitlines()) == 1 and not out.exists()
+
+
+def test_an_orientation_tolerance_below_the_iks_own_is_refused_in_the_first_round(cli, tmp_path):
+    """The IK holds the orientation at its plan points only to its accuracy: no plan point added can
+    lower that floor, so a tolerance below it is one line at once (it ran 39 s of rounds to exit 3)."""
+    text = open(PUMA).read().replace("plan_points =", "orientation_deviation_deg = 1e-9\nplan_points =", 1)
+    f = write(tmp_path, text)
+    code, _, err = cli("solve", "--env", f)
+    assert code == 2 and "orientation_deviation_deg = 1e-09 cannot be met: the IK's own plan point" in err, err
+    assert "alcpso tolerance:" not in err                   # refused before the first solve
 
 
 def test_too_many_plan_points_to_refine_from_names_plan_points(cli, tmp_path):

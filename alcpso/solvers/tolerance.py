@@ -105,6 +105,18 @@ def interval_excess(trajectory, times, values, limit: float) -> np.ndarray:
     return worst
 
 
+def check_held(arm, joints: np.ndarray, limit_deg: float, source: str) -> None:
+    """The IK's own plan points hold the start orientation only to its accuracy: an
+    ``orientation_deviation_deg`` below that cannot be met by adding plan points, so it is refused."""
+    q = np.deg2rad(joints.T)
+    angle = accuracy.rotation_angle_deg(arm.orientation(q), arm.orientation(q[0]))
+    k = int(np.argmax(angle))
+    if angle[k] > limit_deg:
+        raise InputError(f"{source}: [path] orientation_deviation_deg = {limit_deg:g} cannot be met: the IK's own "
+                         f"plan point {k + 1} is already {angle[k]:.3g} deg off the held orientation (raise the "
+                         "tolerance above that, or tighten [ik] rtol and atol)")
+
+
 def pieces(excess: np.ndarray) -> np.ndarray:
     """How many pieces each interval is cut into: (excess)^(1/4), rounded up, at least 2 where over."""
     over = excess > 1.0
@@ -201,17 +213,20 @@ def refine(env, *, k_t: float | None = None, alpha: float | None = None, method:
     mark = t0                                        # a round's wall time includes what came before it
     while True:
         joints = read(u)
+        if A is not None:
+            check_held(arm, joints, A, env.source)     # a floor no plan point can lower: stop at once
         prob = TimeJerkProblem.from_environment(env, k_t=k_t, alpha=alpha, waypoints=joints)
         check_static(prob)               # a hold no timing meets: stop now, not after every round
         if x0 is not None:
             x0 = np.clip(x0, 1e-3 * x0.mean(), None)
         result = solve(prob, method, env, seed=seed, x0=x0 if warm else None)
         traj = prob.trajectory(result.h)
-        dev = accuracy.path_deviation(traj, arm, curve, rate_hz=rate_hz)
+        dev = accuracy.path_deviation(traj, arm, curve, parameters=u, rate_hz=rate_hz)
         ori = accuracy.orientation_deviation(traj, arm, joints[:, 0], rate_hz=rate_hz) if pose else None
         excess = np.zeros(u.size - 1)
         if D is not None:
-            excess = np.maximum(excess, interval_excess(traj, dev.times, dev.distance_mm, D))
+            sampled = interval_excess(traj, dev.times, dev.distance_mm, D)
+            excess = np.maximum(excess, np.maximum(sampled, dev.gap_mm / D))      # a skipped stretch too
         if A is not None:
             excess = np.maximum(excess, interval_excess(traj, ori.times, ori.angle_deg, A))
         now = time.perf_counter()

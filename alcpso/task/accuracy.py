@@ -5,6 +5,12 @@ the tip wherever the joints' cubic interpolation puts it. Sampling the solved tr
 time, running the forward kinematics and measuring each tip's distance from the desired curve (the
 shortest distance to the curve, not to the point the time law would have reached) gives the number a
 user of a real arm needs: the worst and the RMS deviation, and where the worst one happens.
+
+The distance to the curve as a set cannot see a stretch the tool skipped (a path that runs out and
+back along one line: the tool may turn back before the corner and stay on the path). So each interval
+between two plan points is also measured the other way: every point of the path's own stretch between
+those plan points (by the path's parameter u, corners included) must lie near what the tool traced in
+that interval. The worst of both ways, per interval, is ``gap_mm``; ``max_mm`` is the worst of all.
 """
 
 from __future__ import annotations
@@ -12,6 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from ..models import paths, robot
 
@@ -24,7 +31,9 @@ class Deviation:
 
     ``rms_mm`` is the root mean square over the equally spaced samples (a time average); ``t_max_s``,
     ``tip_max_mm`` and ``between`` say where the worst sample is: its time, the tip there, and the
-    plan points (1-based) it lies between.
+    plan points (1-based) it lies between. ``gap_mm`` is, per interval between plan points, how far
+    the tool's trace and the path's stretch between those plan points are apart (both ways); None
+    when the plan points' places on the path are not known.
     """
 
     max_mm: float
@@ -36,6 +45,7 @@ class Deviation:
     times: np.ndarray        # (T,) s
     distance_mm: np.ndarray  # (T,)
     tip_mm: np.ndarray       # (T, dimension)
+    gap_mm: np.ndarray | None  # (plan points - 1,)
 
     def summary(self) -> dict[str, float]:
         """What ``alcpso solve --json`` reports as ``path_deviation_mm``."""
@@ -66,7 +76,7 @@ def plan_point_times(trajectory) -> np.ndarray:
     return t[keep]
 
 
-def path_deviation(trajectory, arm, path, *, rate_hz: float = DEFAULT_RATE_HZ) -> Deviation:
+def path_deviation(trajectory, arm, path, *, parameters=None, rate_hz: float = DEFAULT_RATE_HZ) -> Deviation:
     """Sample ``trajectory`` at ``rate_hz`` and measure the tip's distance from ``path``.
 
     Parameters
@@ -76,7 +86,10 @@ def path_deviation(trajectory, arm, path, *, rate_hz: float = DEFAULT_RATE_HZ) -
     arm : PlanarArm, DHArm or URDFArm
         Any model of ``alcpso.models.robot`` (its ``forward`` takes radians, gives mm).
     path : a path of ``alcpso.models.paths``
-        Anything with ``distance(points)`` in mm.
+    parameters : array_like (plan points,), optional
+        The path parameter u of each plan point (the IK's: ``path.plan_parameters()``, or a
+        refinement's); without it their places on the path are not known, and only the distance to
+        the path as a set is measured (``gap_mm`` None).
     rate_hz : float
         Samples per second (the end of the trajectory is always included).
 
@@ -99,12 +112,60 @@ def path_deviation(trajectory, arm, path, *, rate_hz: float = DEFAULT_RATE_HZ) -
     times, samples = trajectory.sample(rate_hz)
     tip = arm.forward(np.deg2rad(samples["position"]))
     dist = np.asarray(path.distance(tip), dtype=float)
-    k = int(np.argmax(dist))
     plan_t = plan_point_times(trajectory)
+    gap = None
+    if parameters is not None:
+        u = np.asarray(parameters, dtype=float)
+        if u.shape != plan_t.shape:
+            raise ValueError(f"parameters has {u.size} values for {plan_t.size} plan points")
+        ends = arm.forward(np.deg2rad(trajectory(plan_t)))           # the tip at the plan points themselves
+        gap = stretch_gaps(path, u, times, tip, plan_t, ends)
+    k = int(np.argmax(dist))
     seg = int(np.clip(np.searchsorted(plan_t, times[k], side="right"), 1, plan_t.size - 1))
-    return Deviation(max_mm=float(dist[k]), rms_mm=float(np.sqrt(np.mean(dist ** 2))), t_max_s=float(times[k]),
+    worst = float(dist[k])
+    if gap is not None and gap.max() > worst:   # a stretch skipped or cut: the worst sample there
+        seg = int(np.argmax(gap)) + 1
+        worst = float(gap[seg - 1])
+        inside = np.flatnonzero((times >= plan_t[seg - 1]) & (times <= plan_t[seg]))
+        k = int(inside[np.argmax(dist[inside])]) if inside.size else k
+    return Deviation(max_mm=worst, rms_mm=float(np.sqrt(np.mean(dist ** 2))), t_max_s=float(times[k]),
                      tip_max_mm=tuple(float(v) for v in tip[k]), between=(seg, seg + 1), rate_hz=float(rate_hz),
-                     times=times, distance_mm=dist, tip_mm=tip)
+                     times=times, distance_mm=dist, tip_mm=tip, gap_mm=gap)
+
+
+def stretch_gaps(path, u, times, tip, plan_t, ends) -> np.ndarray:
+    """Per interval between plan points, the two-way distance (Hausdorff) between the tool's trace
+    and the path's stretch from u[i] to u[i + 1], both as polylines: the trace's samples between the
+    tips at the two plan points (``ends``), and the stretch sampled twice as finely (corners
+    included). Each distance is to the nearest vertex's two edges: never less than the true one."""
+    gaps = np.zeros(u.size - 1)
+    k = np.searchsorted(times, plan_t, side="right")        # the first sample after each plan point
+    corners = path.corners()
+    for i in range(u.size - 1):                     # a loop over intervals, each vectorised
+        inner = tip[k[i]:k[i + 1]]
+        inner = inner[times[k[i]:k[i + 1]] < plan_t[i + 1]]
+        trace = np.concatenate([ends[i:i + 1], inner, ends[i + 1:i + 2]])
+        count = max(32, 2 * trace.shape[0])
+        s = np.union1d(np.linspace(u[i], u[i + 1], count), corners[(corners > u[i]) & (corners < u[i + 1])])
+        stretch = path.point(s)
+        gaps[i] = max(_to_polyline(stretch, trace).max(), _to_polyline(trace, stretch).max())
+    return gaps
+
+
+def _to_polyline(points: np.ndarray, vertices: np.ndarray) -> np.ndarray:
+    """Each point's distance from the polyline through ``vertices``, through the two edges at its
+    nearest vertex (exact wherever the nearest edge touches the nearest vertex)."""
+    if vertices.shape[0] == 1:
+        return np.linalg.norm(points - vertices[0], axis=-1)
+    near, j = cKDTree(vertices).query(points)
+    best = near
+    for a, b in ((np.maximum(j - 1, 0), j), (j, np.minimum(j + 1, vertices.shape[0] - 1))):
+        A, B = vertices[a], vertices[b]
+        ab = B - A
+        length2 = (ab * ab).sum(-1)
+        lam = np.clip(((points - A) * ab).sum(-1) / np.where(length2 > 0, length2, 1.0), 0.0, 1.0)
+        best = np.minimum(best, np.linalg.norm(points - (A + lam[:, None] * ab), axis=-1))
+    return best
 
 
 def from_environment(env, trajectory, *, rate_hz: float = DEFAULT_RATE_HZ) -> Deviation | None:
@@ -132,7 +193,9 @@ def from_environment(env, trajectory, *, rate_hz: float = DEFAULT_RATE_HZ) -> De
         return None
     arm = robot.from_environment(env.robot)
     start_tip = arm.forward(np.deg2rad(np.asarray(env.robot.start_deg)))
-    return path_deviation(trajectory, arm, paths.from_environment(env.path, start_tip), rate_hz=rate_hz)
+    path = paths.from_environment(env.path, start_tip)
+    places = path.plan_parameters() if env.waypoints.source == "ik" else None     # a table's are its own
+    return path_deviation(trajectory, arm, path, parameters=places, rate_hz=rate_hz)
 
 
 @dataclass(frozen=True)

@@ -169,6 +169,10 @@ class Polyline(_TimeLaw):
         line = (q["B"][k] - q["A"][k]) / (self._s[k + 1] - self._s[k])[..., None]
         return np.where(arc[..., None], bend, line)
 
+    def corners(self) -> np.ndarray:
+        """The arc lengths where pieces meet: the sharp corners, and the ends of every blend."""
+        return self._s[1:-1].copy()
+
     def dense(self, n: int = 721) -> np.ndarray:
         """Points along the path with every corner (and blend end) included, for drawing."""
         s = np.union1d(np.linspace(0.0, self._total, n), self._s)

@@ -97,6 +97,11 @@ class _TimeLaw:
         """``n`` points equally spaced in u along the whole path, for drawing (n, dimension)."""
         return self.point(np.linspace(0.0, self._total, n))
 
+    def corners(self) -> np.ndarray:
+        """The values of u where the curve's pieces meet (none on an arc): a sampled stretch of the
+        path includes them, so that no sharp corner is cut."""
+        return np.zeros(0)
+
 
 class _Arc(_TimeLaw):
     """A circle's law runs in central angle: ``turn_deg`` in all, ramps of ``ramp_deg``."""
