@@ -286,6 +286,18 @@ def test_two_files_with_one_stem_and_the_grid_order(tasks, tmp_path, capsys):
     assert len(jobs) == 16 and jobs[-1].key == ("loose", "alcpso", 1.0, 50.0, 3)
 
 
+@pytest.mark.parametrize("axis", [["--methods", "sqp,sqp", "--kt", "1"], ["--methods", "sqp", "--kt", "1,1.0"]])
+def test_a_repeated_method_or_weighting_is_refused_before_any_run(tasks, tmp_path, capsys, axis):
+    """A repeat ran its runs twice and kept one row: one line naming the flag instead, nothing written."""
+    out = tmp_path / "o"
+    assert cli.main(["study", "--env", tasks[0], *axis, "--seeds", "1", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "twice" in err and axis[0 if "sqp,sqp" in axis else 2] in err
+    assert not out.exists()
+    with pytest.raises(Exception, match="seeds gives 7 twice"):
+        study.grid(envs(tasks), ["sqp"], [1.0], [7, 7])
+
+
 def test_import_stays_light():
     code = ("import sys, alcpso.study, alcpso.cli; "
             "print([m for m in ('dask', 'distributed', 'pyarrow', 'pandas') if m in sys.modules])")

@@ -143,6 +143,10 @@ def grid(tasks: Mapping[str, Environment], methods: Sequence[str], k_ts: Sequenc
         raise InputError(f"{n['seeds']} must be at least 1, got {seeds}")
     if not count and not len(seeds):
         raise InputError(f"{n['seeds']} needs at least one seed")
+    _once(methods, n["methods"])
+    _once(k_ts, n["k_ts"])
+    if not count:
+        _once([int(s) for s in seeds], n["seeds"])
     total = len(tasks) * len(methods) * len(k_ts) * (int(seeds) if count else len(seeds))
     check_count(total, f"{n['seeds']} {seeds if count else len(seeds)}", RUN_BYTES, MAX_RUNS,
                 "runs (tasks x methods x K_T x seeds)")
@@ -155,6 +159,15 @@ def grid(tasks: Mapping[str, Environment], methods: Sequence[str], k_ts: Sequenc
 
 
 _names = names             # ``grid`` takes an argument called names
+
+
+def _once(values: Sequence, name: str) -> None:
+    """Each value of a grid's axis once: a repeat computes its runs again and keeps one row of them."""
+    seen = set()
+    for v in values:
+        if v in seen:
+            raise InputError(f"{name} gives {v!r} twice: a study runs each combination once")
+        seen.add(v)
 
 
 def execute(env: Environment, job: Job) -> dict[str, Any]:
