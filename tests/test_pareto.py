@@ -295,6 +295,22 @@ def test_nsga2_is_seeded_feasible_and_on_or_above_the_grid_front():
 # bad input and the command line
 
 
+def test_an_energy_weight_is_left_out_of_the_front_and_said():
+    """With [objective] k_e = 1 the points minimised alpha J + k_e E and were labelled the time-jerk
+    front: the front is the time-jerk one whatever k_e, and its progress says k_e was left out."""
+    plain = environment.load("data/problems/ur5_torque.toml")
+    heavy = environment.load("data/problems/ur5_torque.toml", overrides={"objective": {"k_e": 1.0}})
+    ends = pareto.anchors(plain, starts=0)
+    lines = []
+    ours = pareto.front(heavy, points=2, map=builtins.map, schemes=["epsilon"], progress=lines.append,
+                        anchor_records=ends)
+    theirs = pareto.front(plain, points=2, map=builtins.map, schemes=["epsilon"], progress=lambda line: None,
+                          anchor_records=ends)
+    assert "k_e = 1 is left out" in lines[0]
+    pd.testing.assert_frame_equal(ours[list(pareto.COLUMNS)], theirs[list(pareto.COLUMNS)])
+    assert pareto.anchors(heavy, starts=0)[1]["jerk_integral"] == ends[1]["jerk_integral"]
+
+
 def test_minimum_time_beyond_tm_is_an_empty_front():
     with pytest.raises(InputError, match="minimum time .* exceeds .* the front is empty"):
         pareto.front(small_env(total_time_s=10.0), points=3, map=builtins.map, progress=lambda line: None)

@@ -46,6 +46,14 @@ POINT_MAXITER = 100
 ANCHOR_STARTS = 8          # random simplex starts of each anchor solve, besides the deterministic ones
 
 
+def time_jerk(env: Environment) -> Environment:
+    """The task with ``[objective] k_e = 0``: the front trades total time against the jerk integral,
+    and an energy term in its objective would put other points under the front's labels."""
+    if env.objective.k_e == 0:
+        return env
+    return replace(env, objective=replace(env.objective, k_e=0.0))
+
+
 def limited(problem: TimeJerkProblem, tau: float, k_t: float = 0.0) -> TimeJerkProblem:
     """The same task with the time limit τ and the weighting K_T (default 0: minimise the jerk).
 
@@ -194,6 +202,7 @@ def anchors(env: Environment, map: Callable = builtins.map, seed: int | None = N
     (26.59, 60.0)
     """
     seed = env.seeds.default if seed is None else int(seed)
+    env = time_jerk(env)
     base = TimeJerkProblem.from_environment(env, k_t=0.0)
     t_m = base.limits.total_time_s
     uniform = base.uniform_start()
@@ -318,6 +327,10 @@ def front(env: Environment, points: int = DEFAULT_POINTS, method: str = "sqp", m
         with processes() as pmap:
             return front(env, points, method, pmap, seed, schemes, say, anchor_records)
     t0 = time.perf_counter()
+    if env.objective.k_e > 0:
+        say(f"pareto  {env.source}: [objective] k_e = {env.objective.k_e:g} is left out: the front trades "
+            "total time against the jerk integral alone")
+        env = time_jerk(env)
     a1, a0 = anchors(env, map, seed) if anchor_records is None else anchor_records
     h1, h0 = np.array(a1["h"]), np.array(a0["h"])
     t_min = a1["total_time"]

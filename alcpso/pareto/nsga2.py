@@ -15,6 +15,7 @@ from ..schema import Environment
 from ..solvers.result import FEASIBILITY_TOL
 from ..solvers.space import box, uniform_on_simplex
 from ..task.problem import TimeJerkProblem
+from .front import time_jerk
 from .indicators import nondominated_mask, require_pymoo
 
 
@@ -55,6 +56,7 @@ def nsga2(env: Environment, evaluations: int, seed: int, pop_size: int = 100) ->
     from pymoo.optimize import minimize
 
     t0 = time.perf_counter()
+    env = time_jerk(env)
     p = TimeJerkProblem.from_environment(env, k_t=0.0)
     lo, hi = box(p, env.sqp.lo_fraction)
     scale = p.constraint_limits                                            # g's columns, in order
