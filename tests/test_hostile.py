@@ -590,3 +590,16 @@ def test_the_folder_lock_is_exclusive_removed_at_the_end_and_taken_over_when_sta
     with pytest.raises(InputError, match="is not a plain file"):
         with folders.folder_lock(tmp_path):
             pass
+
+
+@pytest.mark.parametrize("argv", [["ik"], ["evaluate", "--h", ",".join(["2.0"] * 14)]])
+def test_a_tolerance_only_solve_meets_is_said_by_the_others(argv, tmp_path, capsys):
+    """[path] deviation_mm was ignored without a word by ik, evaluate, study and pareto: each says in
+    one line that it takes the plan points as given, and still answers."""
+    text = (ROOT / "alcpso" / "data" / "problems" / "circle_13.toml").read_text()
+    task = tmp_path / "tight.toml"
+    task.write_text(text.replace("plan_points = 13", "plan_points = 13\ndeviation_mm = 5.0"))
+    code, out, err = run(capsys, argv[0], "--env", task, *argv[1:])
+    assert code == 0 and out
+    assert err.count("\n") == 1 and "deviation_mm = 5 is met by 'alcpso solve'" in err
+    assert "13 plan points as given" in err

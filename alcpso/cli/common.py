@@ -95,6 +95,18 @@ def environment(args):
     return environment.load(args.env)
 
 
+def note_tolerance(env, command: str) -> None:
+    """One line on stderr where ``[path]`` asks for a tolerance that ``command`` does not meet: only
+    ``solve`` adds plan points until the tool is within it, the others take the plan points as given."""
+    path = env.path
+    goals = [f"{k} = {v:g}" for k in ("deviation_mm", "orientation_deviation_deg")
+             if (v := getattr(path, k, None)) is not None]
+    if goals:
+        print(f"alcpso {command}: note: {env.source}: [path] {' and '.join(goals)} is met by 'alcpso solve', "
+              f"which adds plan points; {command} takes the task's {path.plan_points} plan points as given "
+              "and does not check it", file=sys.stderr)
+
+
 def problem(env, args):
     """The problem of ``env`` at the command's ``--kt`` and ``--alpha``, checked under their flags."""
     from ..task.environment import check_alpha, check_k_t

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..base.errors import InputError
-from .common import EXIT_OK, add_env, environment, table, to_json
+from .common import EXIT_OK, add_env, environment, note_tolerance, table, to_json
 
 
 def add_parser(sub) -> None:
@@ -20,6 +20,7 @@ def run(args) -> int:
     env = environment(args)
     if env.robot is None or env.path is None:
         raise InputError(f"{env.source}: 'alcpso ik' needs the sections [robot] and [path]")
+    note_tolerance(env, "ik")
     times, q = path_plan_points(env)
     if args.json:
         print(to_json({"plan_times_s": times.tolist(), "joints_deg": q.tolist()}))

@@ -9,7 +9,7 @@ from .. import pareto
 from ..base.errors import InputError
 from ..base.outputs import target
 from ..study import processes
-from .common import EXIT_OK, add_env, environment, plain_int, table, to_json
+from .common import EXIT_OK, add_env, environment, note_tolerance, plain_int, table, to_json
 
 
 def _method(text: str) -> str:
@@ -43,6 +43,7 @@ def run(args) -> int:
     from ..task.environment import check_seed
 
     env = environment(args)
+    note_tolerance(env, "pareto")
     folder = Path(args.out)
     target(folder / "front.csv", "--out")                   # checked before the front is computed
     pareto.check_points(args.points, "--points")

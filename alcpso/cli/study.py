@@ -7,7 +7,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from ..base.errors import InputError
-from .common import EXIT_INTERRUPTED, EXIT_OK, plain_float, plain_int
+from .common import EXIT_INTERRUPTED, EXIT_OK, note_tolerance, plain_float, plain_int
 
 
 def add_parser(sub) -> None:
@@ -63,6 +63,7 @@ def command(env_files: Sequence[str], methods: str, k_ts: str, seeds: int, out: 
             raise InputError(f"--env {f}: another --env file has the stem {name!r} too (the problem column "
                              "names a task by its file's stem)")
         tasks[name] = env
+        note_tolerance(env, "study")
     try:
         table = study(tasks, _names(methods, "--methods"), [_number(k, "--kt") for k in _names(k_ts, "--kt")],
                       seeds, alpha=alpha, out=out, scheduler=scheduler, resume=resume, names=FLAGS)
