@@ -160,3 +160,21 @@ def test_a_dense_answer_sampled_densely_stays_within_every_limit():
     assert a.h.sum() <= lim.total_time_s
     assert np.allclose(traj(traj.knot_times[[0, *range(2, p.intervals - 1), p.intervals]], 0).T,
                        p.waypoints, atol=1e-9)
+
+
+def test_a_failed_large_scale_solve_on_a_long_task_says_why_instead_of_minutes_of_slsqp(monkeypatch):
+    """circle_385 with large_max_iter = 1 fell back on dense multi-start SLSQP and ran past 590 s: above
+    DENSE_FALLBACK_MAX intervals the answer comes back at once with IPOPT's reason."""
+    from alcpso.solvers import recommended
+
+    def no_dense(*args, **kwargs):
+        raise AssertionError("dense SLSQP was run")
+
+    monkeypatch.setattr(recommended, "run_starts", no_dense)
+    env = problems.task("circle_385")
+    env = env.with_changes(recommended=replace(env.recommended, large_max_iter=1))
+    p = TimeJerkProblem.from_environment(env, k_t=1.0)
+    assert p.intervals > recommended.DENSE_FALLBACK_MAX
+    r = solve(p, "recommended", env, seed=1)
+    assert "Maximum_Iterations_Exceeded after" in r.message and "dense SLSQP is not tried above" in r.message
+    assert r.max_violation > 1e-7 and "large_max_iter" in r.message

@@ -18,7 +18,8 @@ Why this shape (measured over the suite, docs/solvers.md):
 - From ``large_intervals`` intervals on, dense SLSQP's O(n^3) work per iteration dominates; there the
   large-scale path (``largescale``: IPOPT on the sparse formulation, every limit exact) takes over when
   casadi is installed. Its answer is re-judged by ``problem.evaluate``; outside 1e-7 the SLSQP path
-  runs (with it as one more start).
+  runs (with it as one more start), up to ``DENSE_FALLBACK_MAX`` intervals; beyond, where dense SLSQP
+  would take minutes, the answer comes back with IPOPT's reason.
 - A task with dynamics (torque limits, the energy term) takes the large-scale path at any size: there
   SLSQP's smooth rows differentiate every torque sample along all n directions of h, and the pool costs a
   torque evaluation per point. On ur5_torque (14 intervals) IPOPT took 0.4 to 1.0 s for the same f
@@ -43,7 +44,10 @@ from .result import FEASIBILITY_TOL, STRICT, Result, rank
 from .space import FeasibleSampler
 from .sqp import _history, run_starts
 
-# Max violation counted as "within rounding" when choosing among the runs.
+# The most intervals dense SLSQP is tried on when the large-scale path fails: its O(n^3) iterations
+# from several starts take seconds at 100 intervals and minutes at 385 (circle_385 ran past 590 s), so
+# above this the large-scale answer is returned with IPOPT's reason instead.
+DENSE_FALLBACK_MAX = 100
 
 
 def polish_count(settings: RecommendedSettings, intervals: int) -> int:
@@ -115,6 +119,13 @@ def recommended(problem: TimeJerkProblem, settings: RecommendedSettings, sqp_set
                                  wall_s=time.perf_counter() - t0, seed=seed,
                                  message=f"recommended: large-scale path, IPOPT {a.status} "
                                          f"({a.iterations} iterations, set-up {a.build_s:.2f} s)")
+            if problem.intervals > DENSE_FALLBACK_MAX:
+                return Result.at(problem, a.h, method="recommended", nit=a.iterations, nfev=a.iterations,
+                                 wall_s=time.perf_counter() - t0, seed=seed,
+                                 message=f"recommended: large-scale path, IPOPT {a.status} after {a.iterations} "
+                                         f"iterations at max violation {a.max_violation:.3g}; dense SLSQP is "
+                                         f"not tried above {DENSE_FALLBACK_MAX} intervals (it would take "
+                                         "minutes): raise [recommended] large_max_iter, or ask for --method sqp")
             extra = [a.h]
         else:
             say(f"recommended: {problem.intervals} intervals on dense SLSQP; "
