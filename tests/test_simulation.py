@@ -86,3 +86,14 @@ def test_a_model_without_inertias_is_one_clear_error():
         simulation.simulate(slow(), robot(), "exact")
     with pytest.raises(InputError, match="payload_kg"):
         simulation.build(robot(payload_kg=0.0), simulation.Flexible())
+
+
+def test_an_unstable_simulation_is_one_clear_error_and_no_log_file(tmp_path, monkeypatch):
+    """A loop far too stiff for a 1 ms step diverges: MuJoCo printed "Nan, Inf or huge value in QACC",
+    reset itself and the run went on into tables of 1e5 degrees. It stops with one line instead, and
+    MuJoCo's MUJOCO_LOG.TXT is not left in the working folder."""
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(InputError, match=r"MuJoCo's simulation became unstable at t = [\d.e-]+ s .*garbage"):
+        simulation.simulate(slow(), robot(), "rnea", bandwidth_hz=5e3, settle_s=0.0)
+    assert list(tmp_path.iterdir()) == []
+    simulation.simulate(slow(0.5), robot(), "rnea", settle_s=0.0)      # the next run is not affected

@@ -17,6 +17,7 @@ functions that use it.
 
 from __future__ import annotations
 
+import contextlib
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -236,17 +237,40 @@ def simulate(trajectory, robot, feed_forward: str = "rnea", bandwidth_hz: float 
         mujoco.mj_forward(model, data)
     actual, applied = np.empty_like(qd), np.empty_like(qd)
     deflection = np.empty((steps, 3)) if flexible is not None else None
-    for k in range(steps):                          # the simulator steps in time: one C call per step
-        q, v = data.qpos[qa], data.qvel[da]
-        actual[k] = q
-        tau = ff[k] + kp * (qd[k] - q) + kd * (vd[k] - v)
-        applied[k] = tau
-        if flexible is not None:
-            deflection[k] = data.qpos[slides] - _equilibrium(model, data, flexible)
-        data.qfrc_applied[da] = tau
-        mujoco.mj_step(model, data)
+    with _warnings_kept(mujoco) as said:
+        for k in range(steps):                      # the simulator steps in time: one C call per step
+            q, v = data.qpos[qa], data.qvel[da]
+            actual[k] = q
+            tau = ff[k] + kp * (qd[k] - q) + kd * (vd[k] - v)
+            applied[k] = tau
+            if flexible is not None:
+                deflection[k] = data.qpos[slides] - _equilibrium(model, data, flexible)
+            data.qfrc_applied[da] = tau
+            mujoco.mj_step(model, data)
+            if said or any(data.warning[int(getattr(mujoco.mjtWarning, w))].number for w in _BAD):
+                raise InputError(f"MuJoCo's simulation became unstable at t = {t[k]:.3g} s (step "
+                                 f"{TIMESTEP_S * 1e3:g} ms, PD bandwidth {bandwidth_hz:g} Hz): "
+                                 f"{said[0] if said else 'a position, velocity or acceleration was not finite'}"
+                                 "; its numbers would be garbage (check the URDF's inertias, or lower "
+                                 "bandwidth_hz)")
     return Run(t, qd / DEG, actual / DEG, applied, planned, T,
                None if deflection is None else deflection * 1000.0)
+
+
+_BAD = ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC")
+
+
+@contextlib.contextmanager
+def _warnings_kept(mujoco):
+    """MuJoCo's warnings as a list: by default it prints them and appends them to ``MUJOCO_LOG.TXT`` in
+    the working folder (a notebook's folder, not the run's ``--out``); here they stop the run instead."""
+    said: list[str] = []
+    before = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(lambda text: said.append(" ".join(str(text).split())))
+    try:
+        yield said
+    finally:
+        mujoco.set_mju_user_warning(before)
 
 
 def _inverse(mujoco, model, joints, q, v, a) -> np.ndarray:
