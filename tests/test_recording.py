@@ -305,6 +305,60 @@ def test_urdf_visuals_read_primitives_and_meshes(tmp_path):
     assert v[3].mesh == tmp_path / "meshes" / "part.obj" and v[3].size == (0.001, 0.001, 0.001)
 
 
+def test_a_mesh_outside_the_urdfs_folders_or_too_large_is_not_embedded(tmp_path, monkeypatch):
+    """A recording may be shared and embeds its meshes: one named by file:///... or ../.. from anywhere
+    on the machine, or one of any size, was read into it. Only the URDF's folder and the one above it
+    are looked in, each mesh at most MAX_MESH_BYTES; the rest is one warning."""
+    from alcpso.recording import visuals
+
+    pkg = tmp_path / "pkg"
+    (pkg / "urdf").mkdir(parents=True)
+    (pkg / "meshes").mkdir()
+    (tmp_path / "secret.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    (pkg / "meshes" / "big.obj").write_text("v 0 0 0\n" * 100)
+    (pkg / "meshes" / "ok.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    mesh = '<visual><geometry><mesh filename="{}"/></geometry></visual>'
+    (pkg / "urdf" / "arm.urdf").write_text(f"""<robot name="t"><link name="a">
+      {mesh.format("file://" + str(tmp_path / "secret.obj"))}
+      {mesh.format("package://pkg/../../secret.obj")}
+      {mesh.format("../meshes/big.obj")}
+      {mesh.format("package://pkg/meshes/ok.obj")}
+    </link></robot>""")
+    monkeypatch.setattr(visuals, "MAX_MESH_BYTES", 200)
+    with pytest.warns(RuntimeWarning) as said:
+        v = visuals.urdf_visuals(pkg / "urdf" / "arm.urdf", ["a"])
+    assert [x.mesh for x in v] == [pkg / "meshes" / "ok.obj"]
+    assert len(said) == 1 and "3 meshes are not drawn" in str(said[0].message)
+    assert "outside the URDF's folder" in str(said[0].message)
+
+
+@pytest.mark.parametrize("shape, needle", [
+    ('<cylinder radius="abc" length="0.1"/>', "<cylinder radius> = 'abc' is not 1 number"),
+    ('<box size="0.1 0.1"/>', "<box size> = '0.1 0.1' has 2 number(s), not 3"),
+    ('<sphere radius="-1"/>', "<sphere radius> = '-1' is not a size"),
+    ('<cylinder radius="0.1"/>', "<cylinder length> is missing"),
+    ('<mesh/>', "<mesh> has no filename"),
+])
+def test_a_bad_visual_is_one_line_before_the_solve(shape, needle, tmp_path, capsys):
+    """--rrd with <cylinder radius="abc"/> failed after the solve and wrote no recording: every shape is
+    checked with the rest of the URDF, before anything runs."""
+    from alcpso import cli
+    from alcpso.base import resources
+
+    urdf = resources.data("robots", "ur5.urdf").read_text()
+    bad = urdf.replace('<cylinder radius="0.075" length="0.06"/>', shape, 1)
+    assert bad != urdf
+    (tmp_path / "robots").mkdir()
+    (tmp_path / "problems").mkdir()
+    (tmp_path / "robots" / "ur5.urdf").write_text(bad)
+    task = tmp_path / "problems" / "task.toml"
+    task.write_text(resources.data("problems", "ur5_polyline.toml").read_text())
+    code = cli.main(["solve", "--env", str(task), "--rrd", str(tmp_path / "x.rrd")])
+    err = capsys.readouterr().err
+    assert code == 2 and needle in err and err.count("\n") == 1, err
+    assert not (tmp_path / "x.rrd").exists()
+
+
 def test_urdf_arm_is_drawn_with_its_visuals(tmp_path):
     """The UR5's cylinders move with its links: each link's transform over time is Pinocchio's placement."""
     pytest.importorskip("pinocchio")

@@ -6,9 +6,9 @@ file is one that may be given to it: a regular file of bounded size, no DTD, a b
 every joint named and naming declared links, one parent per link, no cycle, and no coupled (mimic)
 joint on the chain; every number finite, every inertia physical (a positive mass, a positive
 semi-definite inertia whose principal moments obey the triangle inequality), every joint axis of
-non-zero length and every joint range ordered; and not a xacro file still to be expanded. Each is a
-ValueError naming what is wrong, before Pinocchio or urdfdom (which would drop a bad inertia with a
-line of its own on stderr and go on) sees the file.
+non-zero length, every joint range ordered, every visual and collision shape a size; and not a xacro
+file still to be expanded. Each is a ValueError naming what is wrong, before Pinocchio, urdfdom (which
+would drop a bad inertia with a line of its own on stderr and go on) or the viewer sees the file.
 """
 
 from __future__ import annotations
@@ -155,6 +155,29 @@ def _check_inertial(path: Path, name: str, inertial) -> None:
                          f"({moments[0]:.4g} + {moments[1]:.4g} < {moments[2]:.4g} kg m²): no body has it")
 
 
+# A shape's numbers: (attribute, count, default); each finite, >= 0 and at most MAX_LENGTH_M (a scale
+# may be negative: a mirrored mesh).
+SHAPES = {"box": (("size", 3, None),), "cylinder": (("radius", 1, None), ("length", 1, None)),
+          "sphere": (("radius", 1, None),), "mesh": (("scale", 3, "1 1 1"),)}
+
+
+def _check_geometry(path: Path, where: str, element) -> None:
+    """A visual's or collision's origin and shape: what the viewer and urdfdom read, checked first."""
+    _check_origin(path, where, element)
+    geometry = element.find("geometry")
+    shape = None if geometry is None or len(geometry) == 0 else geometry[0]
+    if shape is None or shape.tag not in SHAPES:
+        raise ValueError(f"{path.name}: {where} needs a <geometry> of <box>, <cylinder>, <sphere> or <mesh>, got "
+                         f"{'nothing' if shape is None else f'<{shape.tag}>'}")
+    for key, count, default in SHAPES[shape.tag]:
+        values = _floats(path, f"{where} <{shape.tag} {key}>", shape.get(key), count, default)
+        if max(map(abs, values)) > MAX_LENGTH_M or (key != "scale" and min(values) < 0):
+            raise ValueError(f"{path.name}: {where} <{shape.tag} {key}> = {shape.get(key)!r} is not a size in "
+                             f"[0, {MAX_LENGTH_M:g}] m")
+    if shape.tag == "mesh" and not shape.get("filename"):
+        raise ValueError(f"{path.name}: {where} <mesh> has no filename")
+
+
 def _eigenvalues(v: dict) -> list[float]:
     import numpy as np
 
@@ -172,6 +195,9 @@ def _check_values(path: Path, root) -> None:
         inertial = link.find("inertial")
         if inertial is not None:
             _check_inertial(path, link.get("name"), inertial)
+        for kind in ("visual", "collision"):
+            for element in link.findall(kind):
+                _check_geometry(path, f"link {link.get('name')!r} <{kind}>", element)
     for j in root.findall("joint"):
         where = f"joint {j.get('name')!r}"
         _check_origin(path, where, j)

@@ -1,12 +1,13 @@
 """A URDF arm's visual geometry in a recording, so that a UR5 looks like a UR5 and not like sticks.
 
 Each ``<visual>`` of a link in the chain is logged once, static, in its link's frame: a mesh as
-``Asset3D`` (a file rerun reads: .stl, .obj, .glb, .gltf; ``package://`` and relative names are
-looked up beside the URDF file), a box, cylinder or sphere as ``Boxes3D``, ``Cylinders3D`` or
-``Ellipsoids3D``, with the visual's origin as a static transform. The link's placement at every
-sample time (Pinocchio's kinematics, :meth:`alcpso.models.robot.URDFArm.link_placements`) is one
-``Transform3D`` column over the timeline, so the geometry moves with the sticks. URDF metres become
-the recording's millimetres.
+``Asset3D`` (a file rerun reads: .stl, .obj, .glb, .gltf; ``package://``, ``file://`` and relative
+names are looked up in the URDF file's folder and the one above it, and only there: a recording may
+be shared, and a mesh is embedded in it; at most ``MAX_MESH_BYTES`` each), a box, cylinder or sphere
+as ``Boxes3D``, ``Cylinders3D`` or ``Ellipsoids3D``, with the visual's origin as a static transform.
+The link's placement at every sample time (Pinocchio's kinematics,
+:meth:`alcpso.models.robot.URDFArm.link_placements`) is one ``Transform3D`` column over the
+timeline, so the geometry moves with the sticks. URDF metres become the recording's millimetres.
 
 Entities: ``/arm/visuals/{link}`` (the link's placement over time) and ``/arm/visuals/{link}/{k}``
 (its k-th visual, k = 0, 1, ...).
@@ -24,6 +25,7 @@ from ..models.urdf import read_urdf
 
 DEFAULT_COLOR = (170, 170, 170, 255)
 MESH_SUFFIXES = (".stl", ".obj", ".glb", ".gltf")
+MAX_MESH_BYTES = 64 << 20        # a mesh is copied into the recording: the largest arm meshes are a few MB
 
 
 @dataclass(frozen=True)
@@ -82,22 +84,35 @@ def _color(material, named: dict[str, tuple[int, int, int, int]]) -> tuple[int, 
     return named.get(material.get("name"))
 
 
-def _mesh_file(urdf: Path, filename: str) -> Path | None:
-    """``package://pkg/rest``, ``file://...`` or a relative name, looked up beside the URDF file and in
-    the folders above it (where a ROS package's ``meshes/`` usually sits)."""
+def _mesh_file(urdf: Path, filename: str) -> tuple[Path | None, str]:
+    """``package://pkg/rest``, ``file://...`` or a relative name, looked up in the URDF file's folder and
+    the one above it (where a ROS package's ``meshes/`` sits beside its ``urdf/``), and never outside
+    those two: the file and why it is not drawn (empty when it is)."""
+    folders = [urdf.resolve().parent]
+    folders.append(folders[0].parent)
     if filename.startswith("file://"):
         candidates = [Path(filename[len("file://"):])]
     else:
         rest = filename.split("://", 1)[1].split("/", 1)[-1] if "://" in filename else filename
-        candidates = [folder / rest for folder in (urdf.parent, *urdf.parent.parents[:2])]
-    return next((c for c in candidates if c.is_file()), None)
+        candidates = [folder / rest for folder in folders]
+    found = next((c.resolve() for c in candidates if c.is_file()), None)
+    if found is None:
+        return None, "not found"
+    if not any(found.is_relative_to(folder) for folder in folders):
+        return None, f"outside the URDF's folder and the one above it ({folders[1]})"
+    if found.suffix.lower() not in MESH_SUFFIXES:
+        return None, f"a {found.suffix} file, which rerun does not read"
+    if found.stat().st_size > MAX_MESH_BYTES:
+        return None, f"larger than {MAX_MESH_BYTES >> 20} MiB"
+    return found, ""
 
 
 def urdf_visuals(path, links) -> list[Visual]:
     """The visuals of the named ``links`` of a URDF file, in the file's order.
 
-    A mesh that is not found or that rerun cannot read is left out with a warning, so a recording
-    is still written; the sticks show the arm in any case.
+    A mesh that is not found, lies outside the URDF's folders, is too large or that rerun cannot read
+    is left out (one warning for all of them), so a recording is still written; the sticks show the
+    arm in any case.
 
     Examples
     --------
@@ -110,7 +125,7 @@ def urdf_visuals(path, links) -> list[Visual]:
     root = read_urdf(path).root
     named = {m.get("name"): _color(m, {}) for m in root.findall("material") if m.find("color") is not None}
     wanted = set(links)
-    out = []
+    out, left_out = [], []
     for link in root.findall("link"):
         name = link.get("name")
         if name not in wanted:
@@ -121,7 +136,7 @@ def urdf_visuals(path, links) -> list[Visual]:
             if shape is None:
                 continue
             color, origin = _color(visual.find("material"), named), _origin(visual.find("origin"))
-            if shape.tag == "box":
+            if shape.tag == "box":                    # every number was checked by read_urdf
                 out.append(Visual(name, "box", tuple(_floats(shape.get("size"), "0 0 0")), origin, color))
             elif shape.tag == "cylinder":
                 size = (float(shape.get("radius", 0)), float(shape.get("length", 0)))
@@ -130,14 +145,16 @@ def urdf_visuals(path, links) -> list[Visual]:
                 out.append(Visual(name, "sphere", (float(shape.get("radius", 0)),), origin, color))
             elif shape.tag == "mesh":
                 filename = shape.get("filename", "")
-                mesh = _mesh_file(path, filename)
-                if mesh is None or mesh.suffix.lower() not in MESH_SUFFIXES:
-                    why = "not found" if mesh is None else f"a {mesh.suffix} file, which rerun does not read"
-                    warnings.warn(f"{path.name}: the mesh {filename!r} of link {name!r} is {why}; "
-                                  "it is not drawn", RuntimeWarning, stacklevel=2)
+                mesh, why = _mesh_file(path, filename)
+                if mesh is None:
+                    left_out.append(f"{filename!r} of link {name!r} is {why}")
                     continue
                 scale = tuple(_floats(shape.get("scale"), "1 1 1"))
                 out.append(Visual(name, "mesh", scale, origin, color, mesh))
+    if left_out:
+        more = f" (and {len(left_out) - 1} more)" if len(left_out) > 1 else ""
+        warnings.warn(f"{path.name}: {len(left_out)} mesh{'es are' if len(left_out) > 1 else ' is'} not drawn: "
+                      f"{left_out[0]}{more}", RuntimeWarning, stacklevel=2)
     return out
 
 
