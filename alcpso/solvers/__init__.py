@@ -107,7 +107,8 @@ def _check_memory(problem: TimeJerkProblem, method: str, env: Environment) -> No
     """The chosen method's counts against the memory at hand, before it allocates (InputError naming the key).
 
     A swarm holds a few (particles, joints, knots) arrays per step; SLSQP holds, per start, the
-    constraint Jacobian of the unrolled constraints, about 6 joints (n + 2) rows by n columns.
+    constraint Jacobian of the unrolled constraints, about 6 joints (n + 2) rows by n columns; the
+    large-scale path checks its own, O(n), need.
     """
     from ..base.memory import check_count
     from ..schema.task import MAX_COUNT
@@ -123,5 +124,10 @@ def _check_memory(problem: TimeJerkProblem, method: str, env: Environment) -> No
         check_count(1 if method == "sqp" else env.sqp.starts, f"{where}: [sqp] starts", jacobian, MAX_COUNT,
                     "starts")
     if method == "recommended":
+        from . import largescale
+        from .recommended import DENSE_FALLBACK_MAX
+
         check_count(env.recommended.pool, f"{where}: [recommended] pool", 32 * row, MAX_COUNT, "points")
-        check_count(env.recommended.polish, f"{where}: [recommended] polish", jacobian, MAX_COUNT, "starts")
+        large = largescale.available() and (n >= env.recommended.large_intervals or problem.dynamics is not None)
+        if not large or n <= DENSE_FALLBACK_MAX:          # a long task's dense SLSQP runs on no path
+            check_count(env.recommended.polish, f"{where}: [recommended] polish", jacobian, MAX_COUNT, "starts")
