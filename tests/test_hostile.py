@@ -603,3 +603,14 @@ def test_a_tolerance_only_solve_meets_is_said_by_the_others(argv, tmp_path, caps
     assert code == 0 and out
     assert err.count("\n") == 1 and "deviation_mm = 5 is met by 'alcpso solve'" in err
     assert "13 plan points as given" in err
+
+
+@pytest.mark.parametrize("argv", [["study", "--env", ENV, "--methods", "sqp", "--kt", "1", "--seeds", "1", "--out"],
+                                  ["pareto", "--out"], ["reproduce", "--only", "02", "--out"], ["solve", "--csv"]])
+def test_an_output_under_a_file_names_the_file(argv, tmp_path, capsys):
+    """`study --out /dev/full/x` said "/dev/full/x exists and is not a folder": it names the part that
+    is not a folder instead."""
+    (tmp_path / "afile").write_text("mine")
+    code, _, err = run(capsys, *argv, tmp_path / "afile" / "x")
+    assert code == 2 and f"{tmp_path / 'afile'} is not a folder" in err and err.count("\n") == 1, err
+    assert (tmp_path / "afile").read_text() == "mine"

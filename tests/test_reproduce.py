@@ -79,7 +79,7 @@ def test_the_sources_are_never_an_output_folder(where, capsys):
 
 @pytest.mark.parametrize("out, needle", [
     ("file.txt", "exists and is not a folder"),
-    ("file.txt/sub", "is a file, not a folder"),
+    ("file.txt/sub", "file.txt is not a folder"),
     ("", "the output folder is empty"),
 ])
 def test_bad_out_is_one_line_exit_2(tmp_path, capsys, out, needle):

@@ -12,7 +12,7 @@ from pathlib import Path
 
 from .errors import InputError
 from .inputs import read_bytes
-from .outputs import current_umask, write_text
+from .outputs import current_umask, not_a_folder, write_text
 
 LOCK = ".alcpso.lock"            # in an output folder: held (flock) by the run writing there
 
@@ -76,7 +76,7 @@ def own_file(folder: Path, name: str, what: str = "out", owner: str = "alcpso") 
     except FileNotFoundError:
         return path
     except NotADirectoryError:
-        raise InputError(f"{what} {folder}: exists and is not a folder") from None
+        raise not_a_folder(what, folder) from None
     if stat.S_ISLNK(st.st_mode):
         raise InputError(f"{what} {folder}: {name} is a symlink; {owner} writes only plain files of its own "
                          "there (move the link away or choose another folder)")

@@ -36,6 +36,15 @@ class Target:
     what: str = field(default="output", compare=False)   # the option it came from, for messages
 
 
+def not_a_folder(what: str, folder: str | os.PathLike) -> InputError:
+    """The error for an output folder that cannot be one: it is a file, or a part of its path is."""
+    folder = Path(folder)
+    blocker = next((p for p in (folder, *folder.parents) if p.exists() and not p.is_dir()), None)
+    if blocker is None or blocker == folder:
+        return InputError(f"{what} {folder}: exists and is not a folder")
+    return InputError(f"{what} {folder}: {blocker} is not a folder")
+
+
 def target(path: str | os.PathLike, what: str = "output") -> Target:
     """Check that ``path`` can be written and say how, before any work is spent on its content.
 
@@ -52,7 +61,7 @@ def target(path: str | os.PathLike, what: str = "output") -> Target:
     except FileNotFoundError:
         st = None
     except NotADirectoryError:
-        raise InputError(f"{what} {text}: a part of the path is a file, not a folder") from None
+        raise not_a_folder(what, text) from None
     except OSError as e:
         raise InputError(f"{what} {text}: cannot be written ({e.strerror})") from None
     if st is not None and stat.S_ISDIR(st.st_mode):

@@ -15,7 +15,7 @@ from pathlib import Path, PurePosixPath
 
 from ..base import resources
 from ..base.errors import InputError
-from ..base.outputs import check_folder
+from ..base.outputs import check_folder, not_a_folder
 
 MANIFEST = ".alcpso-reproduce.json"   # what earlier runs wrote into the output folder (relative paths)
 STAGING_PREFIX = ".staging-"
@@ -43,10 +43,8 @@ def check_out(out: str | Path, name: str = "out") -> Path:
                          "choose another folder")
     try:
         out.mkdir(parents=True, exist_ok=True)
-    except FileExistsError:
-        raise InputError(f"{name} {out}: exists and is not a folder") from None
-    except NotADirectoryError:
-        raise InputError(f"{name} {out}: a part of the path is a file, not a folder") from None
+    except (FileExistsError, NotADirectoryError):
+        raise not_a_folder(name, out) from None
     except OSError as e:
         raise InputError(f"{name} {out}: cannot create the folder ({e.strerror})") from None
     check_folder(out, name)

@@ -70,10 +70,11 @@ def check_out(out, resume: bool, out_name: str = "out", resume_name: str = "resu
     if out is None:
         return None
     from ..base.folders import own_file
+    from ..base.outputs import not_a_folder
 
     folder = Path(out)
     if folder.exists() and not folder.is_dir():
-        raise InputError(f"{out_name} {folder} exists and is not a folder")
+        raise not_a_folder(out_name, folder)
     for name in (TABLE, CSV):          # written by renaming, never through a symlink out of the folder
         own_file(folder, name, out_name, "a study")
     has_table, has_csv = (folder / TABLE).exists(), (folder / CSV).exists()
