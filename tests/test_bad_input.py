@@ -51,6 +51,10 @@ def refused(capsys, *argv, needle: str) -> str:
     (lambda s: s + "[alcpso]\nedge = \"bounce\"\n", "[alcpso] edge must be one of"),
     (lambda s: s + "[alcpso]\nparticles = 100000000000\n", "particles must be at most"),
     (lambda s: s + "[seeds]\ndefault = -1\n", "[seeds] default must be >= 0"),
+    (lambda s: s.replace("k_t = [0.5]", "k_t = [0.5]\nk_e = 1.0"),
+     "[objective] k_e = 1 needs a [robot] with inertias (model = \"urdf\"); a joint-space task has none"),
+    (lambda s: s.replace("total_time_s = 30.0", "total_time_s = 30.0\ntorque_nm = 10.0"),
+     "[limits] torque_nm needs a [robot] with inertias"),
 ])
 def test_bad_values_in_an_environment_file(capsys, tmp_path, edit, needle):
     f = write(tmp_path, edit(MINIMAL))

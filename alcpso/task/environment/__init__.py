@@ -146,11 +146,15 @@ def from_dict(raw: dict[str, Any], defaults: dict[str, Any] | None = None, sourc
         from ...schema.task import MAX_COUNT
 
         check_count(path.plan_points, f"{where}: [path] plan_points", 512 * joints, MAX_COUNT, "plan points")
+    limits, objective = _limits(where, raw["limits"], joints, robot), _objective(where, raw["objective"])
+    if objective.k_e > 0 and (robot is None or robot.model != "urdf"):      # as _limits does for torque_nm
+        what = "a joint-space task" if robot is None else f"a {robot.model} arm"
+        raise InputError(f"{where}: [objective] k_e = {objective.k_e:g} needs a [robot] with inertias "
+                         f"(model = \"urdf\"); {what} has none")
     settings["ik"] = fit_ik(where, settings["ik"], raw.get("ik", {}), robot)
     if path is not None:
         path = check_tolerance(where, path, settings["ik"], waypoints)
-    return Environment(waypoints=waypoints, limits=_limits(where, raw["limits"], joints, robot),
-                       objective=_objective(where, raw["objective"]), robot=robot, path=path,
+    return Environment(waypoints=waypoints, limits=limits, objective=objective, robot=robot, path=path,
                        file=file, overrides=overrides, label=source, **settings)
 
 
