@@ -569,6 +569,9 @@ def test_pareto_prints_progress_while_it_solves(monkeypatch):
     lines = []
     front_module.front(alcpso.load(), points=2, map=map, schemes=["epsilon"], progress=lines.append)
     assert any(re.search(r"pareto  \d+/\d+ solves of \d+ points", line) for line in lines), lines
+    # the anchors too: on circle_193 they were minutes of dense SLSQP without a line
+    start = next(i for i, line in enumerate(lines) if line.startswith("pareto  anchors: the minimum time and"))
+    assert re.search(r"pareto  \d+/\d+ solves of 2 points", lines[start + 1]), lines
 
 
 def test_docs_robots_does_not_call_sqp_multistart():

@@ -353,8 +353,9 @@ def test_cli_bad_input_is_one_line_exit_2(tmp_path, capsys, argv, needle):
 def test_cli_empty_front_is_one_line_exit_2(tmp_path, capsys):
     code = cli.main(["pareto", "--env", str(write_env(tmp_path, total_time_s=10.0)), "--points", "3",
                      "--workers", "1", "--out", str(tmp_path / "o")])
-    err = capsys.readouterr().err.strip()
-    assert code == 2 and len(err.splitlines()) == 1 and "the front is empty" in err
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and "the front is empty" in err[-1]                 # found by the anchors' solves,
+    assert [line for line in err if "error" in line] == err[-1:]       # after their progress lines
     assert not (tmp_path / "o" / "front.csv").exists()
 
 

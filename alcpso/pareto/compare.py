@@ -45,7 +45,7 @@ def compare(tasks: Mapping[str, Environment], points: int = DEFAULT_POINTS, meth
     out: dict[str, dict[str, Any]] = {}
     for name, env in tasks.items():
         s = env.seeds.default if seed is None else int(seed)
-        a = anchors(env, map, s)
+        a = anchors(env, map, s, progress=say)
         df = front(env, points, method, map, s, progress=say, anchor_records=a)
         dense = None
         if best_points:

@@ -166,7 +166,8 @@ def _random_starts(problem: TimeJerkProblem, count: int, seed: int, lo_fraction:
 
 
 def anchors(env: Environment, map: Callable = builtins.map, seed: int | None = None,
-            starts: int = ANCHOR_STARTS) -> tuple[dict[str, Any], dict[str, Any]]:
+            starts: int = ANCHOR_STARTS, progress: Callable[[str], None] | None = None
+            ) -> tuple[dict[str, Any], dict[str, Any]]:
     """The two ends of the front: the minimum-time point and the K_T = 0 optimum (records of ``point``).
 
     Both are multi-start SLSQP: the uniform start, it scaled to fit the limits, and ``starts`` random
@@ -183,6 +184,9 @@ def anchors(env: Environment, map: Callable = builtins.map, seed: int | None = N
         Default: [seeds] default.
     starts : int
         Random starts of each anchor.
+    progress : callable(str), optional
+        Told a line as the solves start and every few seconds while they run (default: this
+        module's logger): on a long task the anchors are minutes of dense SLSQP.
 
     Returns
     -------
@@ -212,8 +216,10 @@ def anchors(env: Environment, map: Callable = builtins.map, seed: int | None = N
     fast_starts = np.vstack([c_u * uniform, uniform, _random_starts(base, starts, seed, lo_fraction)])
     slow_starts = np.vstack([uniform, _random_starts(base, starts, seed + 1, lo_fraction)])
     jobs = [(fast, s) for s in fast_starts] + [(base, s) for s in slow_starts]
-    runs = resolve(map(point, [p for p, _ in jobs], ["anchor"] * len(jobs), [s for _, s in jobs],
-                       ["sqp"] * len(jobs), [env] * len(jobs), [seed] * len(jobs)))
+    say = reporter(progress, __name__)
+    say(f"pareto  anchors: the minimum time and the K_T = 0 optimum, {len(jobs)} SLSQP solves")
+    runs = _each_noted(map(point, [p for p, _ in jobs], ["anchor"] * len(jobs), [s for _, s in jobs],
+                           ["sqp"] * len(jobs), [env] * len(jobs), [seed] * len(jobs)), len(jobs), 2, say)
     h1, h0 = _best(runs[:len(fast_starts)]), _best(runs[len(fast_starts):])
     if not h1["feasible"]:
         raise InputError(f"{env.source}: no trajectory within the velocity, acceleration and jerk limits "
@@ -331,7 +337,7 @@ def front(env: Environment, points: int = DEFAULT_POINTS, method: str = "sqp", m
         say(f"pareto  {env.source}: [objective] k_e = {env.objective.k_e:g} is left out: the front trades "
             "total time against the jerk integral alone")
         env = time_jerk(env)
-    a1, a0 = anchors(env, map, seed) if anchor_records is None else anchor_records
+    a1, a0 = anchors(env, map, seed, progress=say) if anchor_records is None else anchor_records
     h1, h0 = np.array(a1["h"]), np.array(a0["h"])
     t_min = a1["total_time"]
     say(f"pareto  anchors: minimum time {t_min:.6g} s, K_T = 0 optimum J = {a0['jerk_integral']:.6g} "
