@@ -617,3 +617,19 @@ def test_an_output_under_a_file_names_the_file(argv, tmp_path, capsys):
     code, _, err = run(capsys, *argv, tmp_path / "afile" / "x")
     assert code == 2 and f"{tmp_path / 'afile'} is not a folder" in err and err.count("\n") == 1, err
     assert (tmp_path / "afile").read_text() == "mine"
+
+
+def test_urdfdoms_own_complaints_do_not_reach_the_terminal(tmp_path):
+    """What only urdfdom refuses (here a damping that is not a number) printed its C++ lines ("Error: ...
+    at line 519 in /project/urdfdom/...") before our line: they are now taken into that one line."""
+    urdf = (ROOT / "alcpso" / "data" / "robots" / "ur5.urdf").read_text()
+    at = urdf.index("<limit")
+    (tmp_path / "robots").mkdir()
+    (tmp_path / "problems").mkdir()
+    (tmp_path / "robots" / "ur5.urdf").write_text(urdf[:at] + '<dynamics damping="abc"/>' + urdf[at:])
+    task = tmp_path / "problems" / "task.toml"
+    task.write_text((ROOT / "alcpso" / "data" / "problems" / "ur5_polyline.toml").read_text())
+    r = subprocess.run([sys.executable, "-m", "alcpso", "solve", "--env", str(task)], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
+    assert "damping value (abc) is not a valid float" in r.stderr and "/project/urdfdom" not in r.stderr

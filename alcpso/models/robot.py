@@ -15,6 +15,10 @@ the cumulative sums c_k = q_1 + ... + q_k, as in the paper's Figure 1.
 
 from __future__ import annotations
 
+import contextlib
+import os
+import re
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -182,6 +186,32 @@ class DHArm:
 _MM = np.array([[1.0, 1.0, 1.0, 1000.0]] * 3 + [[0.0, 0.0, 0.0, 1.0]])     # a placement's metres to mm
 
 
+@contextlib.contextmanager
+def _quiet_stderr():
+    """The process's stderr (file descriptor 2, where C++ libraries write) taken into a temporary file
+    for the block; gives a callable returning what was written there, one line."""
+    import tempfile
+
+    sys.stderr.flush()
+    try:
+        saved = os.dup(2)
+    except OSError:                                  # no stderr to keep quiet
+        yield lambda: ""
+        return
+    with tempfile.TemporaryFile() as sink:
+        os.dup2(sink.fileno(), 2)
+        text = []
+        try:
+            yield lambda: text[0] if text else ""
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            sink.seek(0)
+            said = sink.read(1 << 16).decode("utf-8", "replace")
+            said = re.sub(r"\s+at line \d+ in \S+", "", said)           # urdfdom's own source lines
+            text.append("; ".join(" ".join(part.split()) for part in said.split("Error:") if part.strip()))
+
+
 class URDFArm:
     """The chain ``base_link`` → ``tip_link`` of a URDF file, with Pinocchio's kinematics.
 
@@ -203,10 +233,15 @@ class URDFArm:
         except (ValueError, UnicodeDecodeError) as e:
             raise InputError(f"[robot] urdf: {e}") from None
         self._pin = pin
-        try:
-            self.model = pin.buildModelFromXML(xml)          # the bytes checked above, not the path again
-        except (ValueError, RuntimeError) as e:
-            raise InputError(f"[robot] urdf {self.path}: Pinocchio refused it ({' '.join(str(e).split())})") from None
+        with _quiet_stderr() as said:            # urdfdom writes its C++ complaints on stderr (fd 2)
+            try:
+                self.model = pin.buildModelFromXML(xml)          # the bytes checked above, not the path again
+                error = None
+            except (ValueError, RuntimeError) as e:
+                error = " ".join(str(e).split())
+        if error is not None:
+            why = f"{error}; {said()}" if said() else error
+            raise InputError(f"[robot] urdf {self.path}: Pinocchio refused it ({why})") from None
         self.data = self.model.createData()
         self._x = None                                    # the configuration ``data`` holds (``_at``)
         self._batch = False                               # inside a batch of configurations (``_each``)

@@ -207,6 +207,9 @@ def _check_values(path: Path, root) -> None:
             if math.hypot(*axis) < 1e-9:
                 raise ValueError(f"{path.name}: {where} <axis xyz> = {j.find('axis').get('xyz')!r} has no direction")
         limit = j.find("limit")
+        if limit is None and j.get("type") in ("revolute", "prismatic"):
+            raise ValueError(f"{path.name}: {where} is {j.get('type')} and has no <limit> (a URDF's {j.get('type')} "
+                             "joint gives lower, upper, effort and velocity)")
         if limit is not None and j.get("type") in ("revolute", "prismatic"):
             lo, = _floats(path, f"{where} <limit lower>", limit.get("lower"), 1, "0")
             hi, = _floats(path, f"{where} <limit upper>", limit.get("upper"), 1, "0")
