@@ -18,7 +18,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from ..models import paths, robot
 
@@ -155,6 +154,8 @@ def stretch_gaps(path, u, times, tip, plan_t, ends) -> np.ndarray:
 def _to_polyline(points: np.ndarray, vertices: np.ndarray) -> np.ndarray:
     """Each point's distance from the polyline through ``vertices``, through the two edges at its
     nearest vertex (exact wherever the nearest edge touches the nearest vertex)."""
+    from scipy.spatial import cKDTree  # here: ``import alcpso`` and its services stay without scipy
+
     if vertices.shape[0] == 1:
         return np.linalg.norm(points - vertices[0], axis=-1)
     near, j = cKDTree(vertices).query(points)
