@@ -20,7 +20,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from alcpso import TimeJerkProblem, cli, load, report, reproduce, study
+from alcpso import TimeJerkProblem, cli, load, report, reproduce, solve, study
 from alcpso.models.paths import CirclePath
 from alcpso.models.robot import PlanarArm
 from alcpso.task import paper
@@ -247,7 +247,8 @@ def test_robustness_runs_and_summary(small_run):
 
 
 def test_controller_side_files(small_run):
-    """10's table: our row is 03's run at K_T = 1 (same budget and seed), ruckig's rows the closed chain of
+    """10's table: our row is the recommended solve at K_T = 1 (the notebook's default method, whatever the
+    budget: the paper's PSO at a quick budget lost to ruckig), ruckig's rows the closed chain of
     rest-to-rest motions, every row's ratios from its own samples; the 1 kHz file read back within limits."""
     pytest.importorskip("ruckig")
     pytest.importorskip("toppra")
@@ -256,9 +257,9 @@ def test_controller_side_files(small_run):
 
     out, _ = small_run
     t = pd.read_csv(out / "tables" / "controller.csv", index_col=0)
-    ours = "ours (alcpso, K_T = 1)"
+    ours = "ours (recommended, K_T = 1)"
     assert list(t.index) == [ours, "ruckig", "ruckig, phase sync", "toppra", "toppra, const. accel"]
-    run = json.loads((out / "runs" / "alcpso_kt_1.json").read_text())
+    run = solve(TimeJerkProblem.from_environment(ENV, k_t=1.0), "recommended", ENV).record()
     assert t.at[ours, "total time (s)"] == run["total_time"]
     W = TimeJerkProblem.from_environment(ENV).waypoints
     np.testing.assert_allclose(t.at["ruckig", "total time (s)"],
