@@ -633,3 +633,19 @@ def test_urdfdoms_own_complaints_do_not_reach_the_terminal(tmp_path):
                        timeout=120)
     assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
     assert "damping value (abc) is not a valid float" in r.stderr and "/project/urdfdom" not in r.stderr
+
+
+def test_a_full_disk_under_a_study_names_out(tmp_path, capsys, monkeypatch):
+    """A full disk while the table is written named runs.parquet alone: it names --out, which chose it."""
+    import errno
+
+    import pandas as pd
+
+    def full(self, path, **kwargs):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
+
+    monkeypatch.setattr(pd.DataFrame, "to_parquet", full)
+    out = tmp_path / "o"
+    code, _, err = run(capsys, "study", "--env", ENV, "--methods", "sqp", "--kt", "1", "--seeds", "1", "--out", out)
+    assert code == 2, err
+    assert f"--out {out / 'runs.parquet'}: cannot be written (No space left on device)" in err.splitlines()[-1]

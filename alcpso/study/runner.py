@@ -107,12 +107,12 @@ def study(tasks: Mapping[str, Environment], methods: Sequence[str], k_ts: Sequen
                     rows[tuple(row[c] for c in _table.KEY)] = row
                     pending = folder is not None
                     if pending and (time.perf_counter() - written >= WRITE_EVERY_S or done == len(todo)):
-                        _table.write(folder, _table.frame(rows, order))
+                        _table.write(folder, _table.frame(rows, order), n["out"])
                         written, pending = time.perf_counter(), False
                     _progress(say, row, done, len(todo), time.perf_counter() - t0, every)
             finally:                                    # interrupted: what finished is kept
                 if pending:
-                    _table.write(folder, _table.frame(rows, order))
+                    _table.write(folder, _table.frame(rows, order), n["out"])
         return _table.frame(rows, order)
 
 

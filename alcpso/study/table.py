@@ -118,11 +118,12 @@ def frame(rows: Mapping[tuple, dict], order: Sequence[tuple]):
     return df.astype(_DTYPES)
 
 
-def write(folder: Path, df) -> None:
-    """Both files whole: parquet first (``resume`` reads it), then the CSV."""
+def write(folder: Path, df, what: str = "out") -> None:
+    """Both files whole: parquet first (``resume`` reads it), then the CSV; a failure (a full disk)
+    names ``what``, the option that chose the folder."""
     from ..base.outputs import atomic_path
 
-    with atomic_path(folder / TABLE) as tmp:
+    with atomic_path(folder / TABLE, what) as tmp:
         df.to_parquet(tmp, index=False)
-    with atomic_path(folder / CSV) as tmp:
+    with atomic_path(folder / CSV, what) as tmp:
         df.to_csv(tmp, index=False)
