@@ -210,3 +210,40 @@ def test_paper_objectives_follow_eq_1(n):
 def test_paper_table_number_is_checked():
     with pytest.raises(ValueError, match="tables 1, 2, 3, 4"):
         paper.table(5)
+
+
+@pytest.mark.parametrize("name", ["ur5_polyline", "panda_rectangle", "puma560_circle", "planar4_line"])
+def test_the_iks_one_pass_kinematics_and_target_are_the_separate_calls(name):
+    """The IK's right-hand side takes the arm's tip, orientation and both Jacobians from one pass
+    (``kinematics``) and the path's point and velocity from one piece (``target``): the same values as
+    the separate vectorised calls, at random configurations and times (corners, ramps and ends included)."""
+    from alcpso.task import problems, waypoints
+
+    env = problems.task(name)
+    if env.robot.model == "urdf":
+        pytest.importorskip("pinocchio")
+    arm, path = waypoints.task_of(env)
+    rng = np.random.default_rng(3)
+    for q in rng.uniform(-np.pi, np.pi, (20, arm.joints)):
+        x, R, Jp, Ja = arm.kinematics(q)
+        np.testing.assert_allclose(x, arm.forward(q), rtol=0, atol=1e-9)
+        np.testing.assert_allclose(R, arm.orientation(q), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(Jp, arm.jacobian(q), rtol=0, atol=1e-9)
+        np.testing.assert_allclose(Ja, arm.angular_jacobian(q), rtol=0, atol=1e-12)
+    corners = path.times_at(path.corners()) if path.corners().size else np.zeros(0)
+    times = np.concatenate([rng.uniform(-0.5, path.duration + 0.5, 200), path.plan_times(), corners,
+                            path.breakpoints(), [0.0, path.duration]])
+    for t in times:
+        x_d, v_d = path.target(t)
+        np.testing.assert_allclose(x_d, path.position(t), rtol=0, atol=1e-9)
+        np.testing.assert_allclose(v_d, path.velocity(t), rtol=0, atol=1e-9)
+
+
+def test_the_orientation_error_is_half_the_sum_of_the_column_cross_products():
+    """½ Σ r_i × r_d,i, written as ½ vee(R_d Rᵀ − R R_dᵀ): the same vector, checked on random rotations."""
+    from scipy.spatial.transform import Rotation
+
+    from alcpso.task.ik import _orientation_error
+
+    for R, R_d in zip(Rotation.random(20, random_state=1).as_matrix(), Rotation.random(20, random_state=2).as_matrix()):
+        np.testing.assert_allclose(_orientation_error(R_d, R), 0.5 * np.cross(R.T, R_d.T).sum(axis=0), atol=1e-15)

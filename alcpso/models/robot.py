@@ -15,10 +15,6 @@ the cumulative sums c_k = q_1 + ... + q_k, as in the paper's Figure 1.
 
 from __future__ import annotations
 
-import contextlib
-import os
-import re
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -26,7 +22,7 @@ import numpy as np
 
 from .. import schema
 from ..base.errors import InputError
-from .urdf import _chain, read_urdf
+from .urdf import _chain, quiet_urdfdom, read_urdf
 
 
 @dataclass(frozen=True)
@@ -85,6 +81,10 @@ class PlanarArm:
         links = np.stack([lengths * np.cos(c), lengths * np.sin(c)], axis=-1)   # (..., L, 2)
         zero = np.zeros(links.shape[:-2] + (1, 2))
         return np.concatenate([zero, np.cumsum(links, axis=-2)], axis=-2)
+
+    def kinematics(self, q) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Tip, orientation, tip Jacobian and angular Jacobian at one configuration (the IK's step)."""
+        return self.forward(q), self.orientation(q), self.jacobian(q), self.angular_jacobian(q)
 
     def jacobian(self, q) -> np.ndarray:
         """d(tip)/dq, (..., 2, L) in mm/rad.
@@ -174,6 +174,12 @@ class DHArm:
         tip = F[..., -1:, :3, 3]
         return np.swapaxes(np.cross(z, tip - o), -1, -2), np.swapaxes(z, -1, -2)
 
+    def kinematics(self, q) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Tip, orientation, tip Jacobian and angular Jacobian from one chain product (the IK's step)."""
+        F = self.frames(q)
+        z, o, tip = F[..., :-1, :3, 2], F[..., :-1, :3, 3], F[..., -1, :3, 3]
+        return tip, F[..., -1, :3, :3], np.swapaxes(np.cross(z, tip[..., None, :] - o), -1, -2), np.swapaxes(z, -1, -2)
+
     def jacobian(self, q) -> np.ndarray:
         """Column i = z_(i-1) × (tip − o_(i-1)), (..., 3, n) mm/rad."""
         return self._geometric(q)[0]
@@ -184,32 +190,6 @@ class DHArm:
 
 
 _MM = np.array([[1.0, 1.0, 1.0, 1000.0]] * 3 + [[0.0, 0.0, 0.0, 1.0]])     # a placement's metres to mm
-
-
-@contextlib.contextmanager
-def _quiet_stderr():
-    """The process's stderr (file descriptor 2, where C++ libraries write) taken into a temporary file
-    for the block; gives a callable returning what was written there, one line."""
-    import tempfile
-
-    sys.stderr.flush()
-    try:
-        saved = os.dup(2)
-    except OSError:                                  # no stderr to keep quiet
-        yield lambda: ""
-        return
-    with tempfile.TemporaryFile() as sink:
-        os.dup2(sink.fileno(), 2)
-        text = []
-        try:
-            yield lambda: text[0] if text else ""
-        finally:
-            os.dup2(saved, 2)
-            os.close(saved)
-            sink.seek(0)
-            said = sink.read(1 << 16).decode("utf-8", "replace")
-            said = re.sub(r"\s+at line \d+ in \S+", "", said)           # urdfdom's own source lines
-            text.append("; ".join(" ".join(part.split()) for part in said.split("Error:") if part.strip()))
 
 
 class URDFArm:
@@ -233,7 +213,7 @@ class URDFArm:
         except (ValueError, UnicodeDecodeError) as e:
             raise InputError(f"[robot] urdf: {e}") from None
         self._pin = pin
-        with _quiet_stderr() as said:            # urdfdom writes its C++ complaints on stderr (fd 2)
+        with quiet_urdfdom() as said:            # urdfdom writes its C++ complaints on stderr (fd 2)
             try:
                 self.model = pin.buildModelFromXML(xml)          # the bytes checked above, not the path again
                 error = None
@@ -356,6 +336,14 @@ class URDFArm:
         Rb = self.data.oMf[self._base].rotation.T          # world axes -> base axes
         J = J[:, self._iv]
         return np.vstack([1000.0 * Rb @ J[:3], Rb @ J[3:]])
+
+    def kinematics(self, q) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Tip (mm), orientation, tip Jacobian and angular Jacobian at one configuration, from one
+        Pinocchio pass: the IK's right-hand side needs all four at every step."""
+        x = self._config(np.asarray(q, dtype=float))
+        tip = self._tip_placement(x)
+        J = self._jac6(x)
+        return 1000.0 * tip.translation, tip.rotation, J[:3], J[3:]
 
     def jacobian(self, q) -> np.ndarray:
         return self._each(q, lambda x: self._jac6(x)[:3], (3, self.joints))

@@ -13,7 +13,11 @@ would drop a bad inertia with a line of its own on stderr and go on) or the view
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
+import re
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -100,6 +104,33 @@ def read_urdf(path) -> URDF:
                 raise ValueError(f"{path.name}: the joints form a cycle through link {at!r}; a URDF is a tree")
             seen.add(at)
     return URDF(root, parent_of, data)
+
+
+@contextlib.contextmanager
+def quiet_urdfdom():
+    """The process's stderr (file descriptor 2, where urdfdom writes its C++ complaints) taken into a
+    temporary file for the block; gives a callable returning what urdfdom said there, as one line
+    without its source locations."""
+    import tempfile
+
+    sys.stderr.flush()
+    try:
+        saved = os.dup(2)
+    except OSError:                                  # no stderr to keep quiet
+        yield lambda: ""
+        return
+    with tempfile.TemporaryFile() as sink:
+        os.dup2(sink.fileno(), 2)
+        text = []
+        try:
+            yield lambda: text[0] if text else ""
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            sink.seek(0)
+            said = sink.read(1 << 16).decode("utf-8", "replace")
+            said = re.sub(r"\s+at line \d+ in \S+", "", said)           # urdfdom's own source lines
+            text.append("; ".join(" ".join(part.split()) for part in said.split("Error:") if part.strip()))
 
 
 def _floats(path: Path, where: str, text: str | None, count: int, default: str | None = None) -> list[float]:

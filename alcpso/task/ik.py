@@ -37,25 +37,25 @@ def _where(path, t: float) -> str:
     return f"t = {t:.4g} s, {100 * frac:.0f}% of the path, between plan points {k} and {k + 1}"
 
 
-def _orientation_error(arm, R_d, q) -> np.ndarray:
-    """Planar: the angle difference; in space: ½ Σ r_i × r_d,i (small-angle rotation vector of
-    R_d Rᵀ, in the base frame, what the angular Jacobian's rows measure)."""
-    R = arm.orientation(q)
-    if arm.dimension == 2:
+def _orientation_error(R_d, R) -> np.ndarray:
+    """Planar: the angle difference; in space: ½ Σ r_i × r_d,i = ½ vee(M − Mᵀ), M = R_d Rᵀ (the
+    small-angle rotation vector of R_d Rᵀ, in the base frame, what the angular Jacobian's rows measure)."""
+    if R.shape == (1,):
         return R_d - R
-    return 0.5 * np.cross(R.T, R_d.T).sum(axis=0)
+    M = R_d @ R.T
+    return 0.5 * np.array([M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]])
 
 
 def _tasks(arm, settings: schema.IKSettings, q0: np.ndarray):
-    """The rows beyond the tip position: (jacobian(q), error(q)) functions, or None."""
+    """The rows beyond the tip position, as (jacobian, error) of (q, R, angular Jacobian), or None."""
     if settings.task == "pose":
         R_d = arm.orientation(q0)
-        return (lambda q: arm.angular_jacobian(q)), (lambda q: _orientation_error(arm, R_d, q))
+        return (lambda q, Ja: Ja), (lambda q, R: _orientation_error(R_d, R))
     row = np.asarray(settings.additional_task, dtype=float)
     if row.size == 0:
         return None
     phi_d = row @ q0
-    return (lambda q: row), (lambda q: [phi_d - row @ q])
+    return (lambda q, Ja: row), (lambda q, R: [phi_d - row @ q])
 
 
 def check_reach(arm, q0: np.ndarray, path) -> None:
@@ -213,7 +213,8 @@ def ik_reader(arm, q0_deg, path, settings: schema.IKSettings, times, *, progress
     if getattr(path, "dimension", arm.dimension) != arm.dimension:
         raise ValueError(f"the path is in {path.dimension}D, the arm's tip in {arm.dimension}D")
     extra = _tasks(arm, settings, q0)
-    rows = arm.dimension + (0 if extra is None else np.atleast_2d(extra[0](q0)).shape[0])
+    Ja0 = arm.kinematics(q0)[3]
+    rows = arm.dimension + (0 if extra is None else np.atleast_2d(extra[0](q0, Ja0)).shape[0])
     if len(settings.joint_weights) != L or len(settings.task_weights) != rows:
         raise ValueError(f"IK settings do not fit a {L}-joint arm with {rows} task rows: joint_weights "
                          f"need {L} values, task_weights {rows}")
@@ -251,9 +252,10 @@ def ik_reader(arm, q0_deg, path, settings: schema.IKSettings, times, *, progress
     if extra is None:
         def rhs(t: float, q: np.ndarray) -> np.ndarray:
             tick(t)
-            J = arm.jacobian(q)
+            x, _, J, _ = arm.kinematics(q)
+            x_d, v_d = path.target(t)
             JWv = J * wv_inv
-            y = np.linalg.solve(JWv @ J.T + damp, path.velocity(t) + gain * (path.position(t) - arm.forward(q)))
+            y = np.linalg.solve(JWv @ J.T + damp, v_d + gain * (x_d - x))
             return JWv.T @ y
     else:
         task_jac, task_err = extra
@@ -261,9 +263,11 @@ def ik_reader(arm, q0_deg, path, settings: schema.IKSettings, times, *, progress
 
         def rhs(t: float, q: np.ndarray) -> np.ndarray:
             tick(t)
-            J = np.vstack([arm.jacobian(q), task_jac(q)])                  # (rows, L)
-            e = np.concatenate([path.position(t) - arm.forward(q), task_err(q)])
-            xdot = np.concatenate([path.velocity(t), zeros])
+            x, R, Jp, Ja = arm.kinematics(q)                               # one pass of the arm's model
+            x_d, v_d = path.target(t)
+            J = np.vstack([Jp, task_jac(q, Ja)])                           # (rows, L)
+            e = np.concatenate([x_d - x, task_err(q, R)])
+            xdot = np.concatenate([v_d, zeros])
             JWv = J * wv_inv                                               # J W_v⁻¹
             y = np.linalg.solve(JWv @ J.T + damp, xdot + gain * e)
             return JWv.T @ y                                               # W_v⁻¹ Jᵀ y

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import bisect
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -90,6 +92,8 @@ class Polyline(_TimeLaw):
         check_corner_radius(p, self.corner_radius_mm)
         object.__setattr__(self, "_p", p)
         object.__setattr__(self, "_pieces", self._build(p))
+        object.__setattr__(self, "_ends", self._pieces["s"].tolist())      # for ``target``'s bisection
+        object.__setattr__(self, "_ends_r", self._pieces["R"].tolist())
         check_segment_ramps(self.ramp_mm, self.length_mm)
 
     def _build(self, p: np.ndarray) -> dict[str, np.ndarray]:
@@ -172,6 +176,23 @@ class Polyline(_TimeLaw):
     def corners(self) -> np.ndarray:
         """The arc lengths where pieces meet: the sharp corners, and the ends of every blend."""
         return self._s[1:-1].copy()
+
+    def target(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """``position(t)`` and ``velocity(t)`` at one time, on the one piece there (``point`` and
+        ``tangent`` evaluate every branch for arrays; this runs at every step of the IK)."""
+        u, rate = self._law_at(float(t))
+        ends = self._pieces["s"]
+        k = min(max(bisect.bisect_right(self._ends, u) - 1, 0), len(self._ends) - 2)
+        sig = u - self._ends[k]
+        q = self._pieces
+        r = self._ends_r[k]
+        if r > 0:
+            phi = sig / r
+            c, s_ = math.cos(phi), math.sin(phi)
+            return q["C"][k] + r * (c * q["E1"][k] + s_ * q["E2"][k]), rate * (-s_ * q["E1"][k] + c * q["E2"][k])
+        ab = q["B"][k] - q["A"][k]
+        length = ends[k + 1] - ends[k]
+        return q["A"][k] + (min(max(sig, 0.0), length) / length) * ab, (rate / length) * ab
 
     def dense(self, n: int = 721) -> np.ndarray:
         """Points along the path with every corner (and blend end) included, for drawing."""

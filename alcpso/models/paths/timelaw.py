@@ -51,6 +51,22 @@ class _TimeLaw:
         rate = np.where(tc <= ta, a * tc, np.where(tc <= t_dec, w, a * (self.duration - tc)))
         return np.where((t < 0) | (t > self.duration), 0.0, rate)
 
+    def _law_at(self, t: float) -> tuple[float, float]:
+        """u(t) and du/dt at one time, in plain floats: the IK asks thousands of times."""
+        d, a, ta, w = self.duration, self.acceleration, self.ramp_time_s, self.cruise_rate
+        if t < 0.0 or t > d:
+            return (0.0 if t < 0.0 else self._total), 0.0
+        if t <= ta:
+            return 0.5 * a * t * t, a * t
+        if t <= ta + self.cruise_time:
+            return self._ramp + w * (t - ta), w
+        return self._total - 0.5 * a * (d - t) * (d - t), a * (d - t)
+
+    def target(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """The desired tip and its velocity at one time t (``position(t)``, ``velocity(t)``): the IK's
+        right-hand side asks for both at every step."""
+        return self.position(t), self.velocity(t)
+
     def times_at(self, u) -> np.ndarray:
         """The times where u(t) reaches the values ``u``: the law inverted in closed form."""
         u = np.asarray(u, dtype=float)
