@@ -247,3 +247,25 @@ def test_the_orientation_error_is_half_the_sum_of_the_column_cross_products():
 
     for R, R_d in zip(Rotation.random(20, random_state=1).as_matrix(), Rotation.random(20, random_state=2).as_matrix()):
         np.testing.assert_allclose(_orientation_error(R_d, R), 0.5 * np.cross(R.T, R_d.T).sum(axis=0), atol=1e-15)
+
+
+@pytest.mark.parametrize("edit", [
+    lambda s: s,
+    lambda s: s.replace('<axis xyz="0 0 1"/>', '<axis xyz="0 0 -1"/>', 1),          # RevoluteUnaligned
+    lambda s: s.replace('<axis xyz="0 0 1"/>', '<axis xyz="0 0.6 0.8"/>', 2),       # a tilted axis
+    lambda s: s.replace('type="revolute"', 'type="continuous"', 2),                 # unbounded (cos, sin)
+])
+def test_the_batched_chain_product_is_pinocchios_one_configuration_at_a_time(edit, tmp_path):
+    """Many configurations (the 1 kHz deviation) go through a chain product on whole arrays, one
+    (the IK's step) through Pinocchio: the same tip and orientation, whatever the joint kind."""
+    pytest.importorskip("pinocchio")
+    from alcpso.base import resources
+    from alcpso.models.urdf_arm import URDFArm
+
+    (tmp_path / "arm.urdf").write_text(edit(resources.data("robots", "ur5.urdf").read_text()))
+    arm = URDFArm(tmp_path / "arm.urdf", "base_link", "tool0")
+    Q = np.random.default_rng(5).uniform(-3.0, 3.0, (300, arm.joints))
+    assert arm._chain_plan() is not None
+    np.testing.assert_allclose(arm.forward(Q), [arm.forward(q) for q in Q], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(arm.orientation(Q), [arm.orientation(q) for q in Q], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(arm.forward(Q.reshape(3, 100, -1)), arm.forward(Q).reshape(3, 100, 3), atol=0)

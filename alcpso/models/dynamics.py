@@ -227,7 +227,7 @@ def from_environment(robot, arm=None) -> ArmDynamics:
     -------
     ArmDynamics
     """
-    from .robot import URDFArm
+    from .urdf_arm import URDFArm
 
     if robot is None or robot.model != "urdf":
         what = "a joint-space task" if robot is None else f"a {robot.model} arm"

@@ -10,19 +10,19 @@ call broadcasts over leading batch dimensions, so the IK, the accuracy, the figu
 never ask which kind of arm they hold.
 
 Planar: angles are relative (joint k turns link k against link k-1), so the absolute link angles are
-the cumulative sums c_k = q_1 + ... + q_k, as in the paper's Figure 1.
+the cumulative sums c_k = q_1 + ... + q_k, as in the paper's Figure 1. The URDF arm is in
+``models.urdf_arm``.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 from .. import schema
 from ..base.errors import InputError
-from .urdf import _chain, quiet_urdfdom, read_urdf
+from .urdf_arm import URDFArm
 
 
 @dataclass(frozen=True)
@@ -187,169 +187,6 @@ class DHArm:
     def angular_jacobian(self, q) -> np.ndarray:
         """Column i = z_(i-1), (..., 3, n)."""
         return self._geometric(q)[1]
-
-
-_MM = np.array([[1.0, 1.0, 1.0, 1000.0]] * 3 + [[0.0, 0.0, 0.0, 1.0]])     # a placement's metres to mm
-
-
-class URDFArm:
-    """The chain ``base_link`` → ``tip_link`` of a URDF file, with Pinocchio's kinematics.
-
-    The URDF's metres become millimetres; positions and axes are in the base link's frame. Joints of
-    the file outside the chain stay at their neutral configuration. ``joint_positions`` are the
-    origins of the chain's joints, then the tip.
-    """
-
-    def __init__(self, path, base_link: str, tip_link: str):
-        try:
-            import pinocchio as pin
-        except ImportError:
-            raise InputError('[robot] model = "urdf" needs Pinocchio: pip install "alcpso[robots]"') from None
-        self.path, self.base_link, self.tip_link = str(path), base_link, tip_link
-        try:
-            urdf = read_urdf(path)
-            names = _chain(urdf, Path(path), base_link, tip_link)
-            xml = urdf.data.decode("utf-8")
-        except (ValueError, UnicodeDecodeError) as e:
-            raise InputError(f"[robot] urdf: {e}") from None
-        self._pin = pin
-        with quiet_urdfdom() as said:            # urdfdom writes its C++ complaints on stderr (fd 2)
-            try:
-                self.model = pin.buildModelFromXML(xml)          # the bytes checked above, not the path again
-                error = None
-            except (ValueError, RuntimeError) as e:
-                error = " ".join(str(e).split())
-        if error is not None:
-            why = f"{error}; {said()}" if said() else error
-            raise InputError(f"[robot] urdf {self.path}: Pinocchio refused it ({why})") from None
-        self.data = self.model.createData()
-        self._x = None                                    # the configuration ``data`` holds (``_at``)
-        self._batch = False                               # inside a batch of configurations (``_each``)
-        ids = [self.model.getJointId(n) for n in names]
-        self._iq = [self.model.joints[i].idx_q for i in ids]
-        self._iv = [self.model.joints[i].idx_v for i in ids]
-        self._nq = [self.model.joints[i].nq for i in ids]      # 2 for a continuous joint (cos, sin)
-        self._joint_ids = ids
-        self._tip = self._body_frame(tip_link)
-        self._base = self._body_frame(base_link)
-        self.joint_names = tuple(names)
-
-    def _body_frame(self, link: str) -> int:
-        """The frame of the link itself: a joint of the same name, or a root link named ``universe``
-        (Pinocchio's own root), has a frame of that name too."""
-        return self.model.getFrameId(link, self._pin.FrameType.BODY)
-
-    @classmethod
-    def from_environment(cls, robot: schema.Robot) -> URDFArm:
-        return cls(robot.urdf, robot.base_link, robot.tip_link)
-
-    @property
-    def joints(self) -> int:
-        return len(self._iq)
-
-    dimension = 3
-
-    @property
-    def reach_mm(self) -> float:
-        return _spatial_reach(self)
-
-    def _config(self, q) -> np.ndarray:
-        x = self._pin.neutral(self.model)
-        for i, nq, v in zip(self._iq, self._nq, q):
-            if nq == 1:
-                x[i] = v
-            else:
-                x[i], x[i + 1] = np.cos(v), np.sin(v)
-        return x
-
-    def _each(self, q, one, shape):
-        q = np.asarray(q, dtype=float)
-        if q.shape[-1:] != (self.joints,):
-            raise ValueError(f"expected joint angles with last dimension {self.joints}, got shape {q.shape}")
-        if q.ndim == 1:                      # one configuration: the IK's right-hand side, thousands of times
-            return np.asarray(one(self._config(q)), dtype=float).reshape(shape)
-        X = self._configs(q.reshape(-1, self.joints))
-        out = np.empty((X.shape[0],) + shape)
-        self._batch = True                   # every row is new: no comparison with the last one
-        try:
-            for k, x in enumerate(X):        # Pinocchio takes one configuration at a time
-                out[k] = one(x)
-        finally:
-            self._batch, self._x = False, None
-        return out.reshape(q.shape[:-1] + shape)
-
-    def _configs(self, flat) -> np.ndarray:
-        """Pinocchio configurations (S, nq) of joint angles (S, N), radians, built on whole arrays."""
-        X = np.tile(self._pin.neutral(self.model), (flat.shape[0], 1))
-        iq, nq = np.asarray(self._iq), np.asarray(self._nq)
-        one = nq == 1
-        X[:, iq[one]] = flat[:, one]
-        X[:, iq[~one]], X[:, iq[~one] + 1] = np.cos(flat[:, ~one]), np.sin(flat[:, ~one])
-        return X
-
-    def _at(self, x) -> None:
-        """Kinematics and joint Jacobians at configuration x in one Pinocchio pass, skipped when ``data``
-        holds x already: the IK asks for the tip's position, orientation and Jacobians at one q in turn."""
-        if not self._batch and self._x is not None and np.array_equal(self._x, x):
-            return
-        pin = self._pin
-        pin.computeJointJacobians(self.model, self.data, x)
-        pin.updateFramePlacements(self.model, self.data)
-        self._x = None if self._batch else x.copy()
-
-    def _tip_placement(self, x):
-        self._at(x)
-        return self.data.oMf[self._base].actInv(self.data.oMf[self._tip])
-
-    def _placements(self, x):
-        self._at(x)
-        base = self.data.oMf[self._base]
-        return base, [base.actInv(self.data.oMi[i]) for i in self._joint_ids], base.actInv(self.data.oMf[self._tip])
-
-    def forward(self, q) -> np.ndarray:
-        return self._each(q, lambda x: 1000.0 * self._tip_placement(x).translation, (3,))
-
-    def joint_positions(self, q) -> np.ndarray:
-        def one(x):
-            _, joints, tip = self._placements(x)
-            return 1000.0 * np.array([m.translation for m in joints] + [tip.translation])
-        return self._each(q, one, (self.joints + 1, 3))
-
-    def orientation(self, q) -> np.ndarray:
-        return self._each(q, lambda x: self._tip_placement(x).rotation, (3, 3))
-
-    def link_placements(self, q, links) -> np.ndarray:
-        """Homogeneous 4 x 4 placements of the named links in the base link's frame (translation in mm),
-        shape (..., len(links), 4, 4): where a recording draws each link's visual geometry."""
-        ids = [self._body_frame(name) for name in links]
-
-        def one(x):
-            base, _, _ = self._placements(x)
-            return np.array([base.actInv(self.data.oMf[i]).homogeneous for i in ids]) * _MM
-
-        return self._each(q, one, (len(ids), 4, 4))
-
-    def _jac6(self, x) -> np.ndarray:
-        pin = self._pin
-        self._at(x)
-        J = pin.getFrameJacobian(self.model, self.data, self._tip, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-        Rb = self.data.oMf[self._base].rotation.T          # world axes -> base axes
-        J = J[:, self._iv]
-        return np.vstack([1000.0 * Rb @ J[:3], Rb @ J[3:]])
-
-    def kinematics(self, q) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Tip (mm), orientation, tip Jacobian and angular Jacobian at one configuration, from one
-        Pinocchio pass: the IK's right-hand side needs all four at every step."""
-        x = self._config(np.asarray(q, dtype=float))
-        tip = self._tip_placement(x)
-        J = self._jac6(x)
-        return 1000.0 * tip.translation, tip.rotation, J[:3], J[3:]
-
-    def jacobian(self, q) -> np.ndarray:
-        return self._each(q, lambda x: self._jac6(x)[:3], (3, self.joints))
-
-    def angular_jacobian(self, q) -> np.ndarray:
-        return self._each(q, lambda x: self._jac6(x)[3:], (3, self.joints))
 
 
 def from_environment(robot: schema.Robot):

@@ -135,8 +135,8 @@ def path_deviation(trajectory, arm, path, *, parameters=None, rate_hz: float = D
 def stretch_gaps(path, u, times, tip, plan_t, ends) -> np.ndarray:
     """Per interval between plan points, the two-way distance (Hausdorff) between the tool's trace
     and the path's stretch from u[i] to u[i + 1], both as polylines: the trace's samples between the
-    tips at the two plan points (``ends``), and the stretch sampled twice as finely (corners
-    included). Each distance is to the nearest vertex's two edges: never less than the true one."""
+    tips at the two plan points (``ends``), and the stretch sampled as finely (corners included).
+    Each distance is to the nearest vertex's two edges: never less than the true one."""
     gaps = np.zeros(u.size - 1)
     k = np.searchsorted(times, plan_t, side="right")        # the first sample after each plan point
     corners = path.corners()
@@ -144,7 +144,7 @@ def stretch_gaps(path, u, times, tip, plan_t, ends) -> np.ndarray:
         inner = tip[k[i]:k[i + 1]]
         inner = inner[times[k[i]:k[i + 1]] < plan_t[i + 1]]
         trace = np.concatenate([ends[i:i + 1], inner, ends[i + 1:i + 2]])
-        count = max(32, 2 * trace.shape[0])
+        count = max(32, trace.shape[0])
         s = np.union1d(np.linspace(u[i], u[i + 1], count), corners[(corners > u[i]) & (corners < u[i + 1])])
         stretch = path.point(s)
         gaps[i] = max(_to_polyline(stretch, trace).max(), _to_polyline(trace, stretch).max())
