@@ -19,7 +19,7 @@ LAYERS = (
     ("task", ("task",)),
     ("solvers", ("solvers",)),
     ("services", ("study", "pareto", "report", "recording", "peers")),
-    ("interface", ("cli", "reproduce")),
+    ("interface", ("cli", "reproduce", "ros")),
 )
 LOOSE = ("", "__main__")    # alcpso/__init__.py and python -m alcpso: the public face, in the interface layer
 MAX_LINES = 400

@@ -158,8 +158,10 @@ def current_umask() -> int:
     return mask
 
 
-def write_text(path: str | os.PathLike | Target, text: str) -> Path:
-    """Write ``text`` (UTF-8) whole to ``path``, as ``atomic_path`` writes any output."""
+def write_text(path: str | os.PathLike | Target, text: str) -> Path | None:
+    """Write ``text`` (UTF-8) whole to ``path``, as ``atomic_path`` writes any output; the file written,
+    or None for standard output."""
     with atomic_path(path) as tmp:
         tmp.write_text(text, encoding="utf-8")
-    return Path(path.path if isinstance(path, Target) else path)
+    where = path.path if isinstance(path, Target) else path
+    return None if where is None or os.fspath(where) == STDOUT else Path(where)

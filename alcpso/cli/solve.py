@@ -37,6 +37,9 @@ def add_parser(sub) -> None:
                    "('-': standard output)")
     p.add_argument("--rrd", metavar="OUT", help="write a rerun recording of the trajectory and the arm "
                    "(open it with: rerun OUT)")
+    p.add_argument("--trajectory-out", metavar="OUT.yaml",
+                   help="write the plan as a ROS 2 trajectory_msgs/JointTrajectory (YAML, as ros2 topic echo "
+                   "prints it; SI units; a point at every knot, exact under quintic interpolation)")
     p.add_argument("--rate", type=plain_float, metavar="HZ", help="sampling rate of --csv and --rrd (default 100 Hz)")
     p.add_argument("--deviation-mm", type=plain_float, metavar="D",
                    help="add plan points until the tool stays within D mm of the path (overrides [path] "
@@ -74,6 +77,15 @@ def peak_torques(dynamics, trajectory):
     return np.abs(along(dynamics, trajectory.sample(1000.0)[1])).max(axis=0)
 
 
+def joint_names(env, problem) -> list[str]:
+    """The URDF's names of the chain's joints; q1, q2, ... for an arm without them."""
+    if env.robot is not None and env.robot.model == "urdf":
+        from ..models.urdf import urdf_chain
+
+        return urdf_chain(env.robot.urdf, env.robot.base_link, env.robot.tip_link)
+    return [f"q{j + 1}" for j in range(problem.joints)]
+
+
 def _refining(env) -> bool:
     return env.path is not None and (env.path.deviation_mm is not None or
                                      env.path.orientation_deviation_deg is not None)
@@ -106,15 +118,24 @@ def run(args) -> int:
     if args.rate is not None and args.csv is None and args.rrd is None:
         raise InputError("--rate goes with --csv or --rrd")
     rate = args.rate or 100.0
-    outputs = {name: target(path, name) for name, path in (("--csv", args.csv), ("--rrd", args.rrd))
-               if path is not None}                      # checked before the solve, not after it
-    if STDOUT in (args.csv, args.rrd) and (args.json or args.csv == args.rrd):
-        raise InputError("only one of --json, --csv -, --rrd - can write to standard output")
-    if len(outputs) == 2 and outputs["--csv"] == outputs["--rrd"]:
-        raise InputError("--csv and --rrd name the same file")
+    files = (("--csv", args.csv), ("--rrd", args.rrd), ("--trajectory-out", args.trajectory_out))
+    outputs = {name: target(path, name) for name, path in files if path is not None}  # before the solve
+    if sum(path == STDOUT for _, path in files) + bool(args.json and any(path == STDOUT for _, path in files)) > 1:
+        raise InputError("only one of --json, --csv -, --rrd -, --trajectory-out - can write to standard output")
+    named = [(name, t) for name, t in outputs.items() if t.path is not None]
+    for i, (a, ta) in enumerate(named):
+        for b, tb in named[i + 1:]:
+            if ta == tb:
+                raise InputError(f"{a} and {b} name the same file")
+    if args.trajectory_out not in (None, STDOUT):
+        from ..ros.joint_trajectory import SUFFIXES
+
+        if not args.trajectory_out.lower().endswith(SUFFIXES):
+            raise InputError(f"--trajectory-out {args.trajectory_out}: a JointTrajectory is written as YAML; "
+                             "give a name ending in .yaml")
     if outputs:
         check_samples(prob, rate)
-    report = sys.stderr if STDOUT in (args.csv, args.rrd) else sys.stdout
+    report = sys.stderr if STDOUT in (args.csv, args.rrd, args.trajectory_out) else sys.stdout
     from ..models.dynamics import maybe
 
     if not refining:
@@ -136,6 +157,10 @@ def run(args) -> int:
         from ..recording import record_result
 
         record_result(outputs["--rrd"], prob, result, env, rate_hz=rate)     # names --rrd
+    if args.trajectory_out is not None:
+        from ..ros import joint_trajectory
+
+        joint_trajectory.write(outputs["--trajectory-out"], prob.trajectory(result.h), joint_names(env, prob), dyn)
     deviation = orientation = None
     if refined is not None:
         deviation, orientation = refined.deviation, refined.orientation
@@ -147,6 +172,7 @@ def run(args) -> int:
         orientation = orientation_from_environment(env, prob, result.h)
     if args.json:
         out = result.record()
+        out["plan_points_deg"] = prob.waypoints.tolist()          # (joints, plan points), the final ones
         if deviation is not None:
             out["path_deviation_mm"] = deviation.summary()
         if orientation is not None:
@@ -188,6 +214,10 @@ def run(args) -> int:
         if csv_check is not None:
             print(f"csv {args.csv}: {csv_check.samples} samples at {rate:g} Hz, worst sample "
                   f"{csv_check.worst} at {csv_check.worst_ratio:.6f} of its limit", file=report)
+        if args.trajectory_out is not None:
+            print(f"trajectory_msgs/JointTrajectory {args.trajectory_out}: a point at each of the "
+                  f"{prob.intervals + 1} knots, SI units" + (", efforts in N m" if dyn is not None else ""),
+                  file=report)
     if refined is not None and not refined.met:
         goal = " and ".join(f"{k} = {v:g}" for k, v in (("deviation_mm", env.path.deviation_mm),
                             ("orientation_deviation_deg", env.path.orientation_deviation_deg)) if v is not None)
