@@ -67,3 +67,61 @@ def test_missing_file_and_syntax_error(tmp_path):
 def test_environment_is_frozen(env):
     with pytest.raises(AttributeError):
         env.limits.total_time_s = 1.0
+
+
+def panda_text(limits: str) -> str:
+    """The shipped Panda task with its [limits] replaced, its URDF named by an absolute path."""
+    from alcpso.base import resources
+
+    text = resources.data("problems", "panda_rectangle.toml").read_text()
+    urdf = resources.data("robots", "panda_inertial.urdf")
+    text = text.replace('urdf = "../robots/panda_inertial.urdf"', f'urdf = "{urdf}"')
+    start = text.index("[limits]")
+    end = text.index("\n[", start + 1)
+    return text[:start] + "[limits]\n" + limits + text[end:]
+
+
+def test_velocity_and_effort_limits_as_the_urdf_states_them(tmp_path):
+    """A URDF's <limit velocity effort> are the robot's own: velocity_deg_s left out is the chain's
+    velocities in deg/s, torque_nm = "urdf" its efforts, exactly (no rounding by hand)."""
+    import xml.etree.ElementTree as ET
+
+    from alcpso.base import resources
+
+    root = ET.parse(resources.data("robots", "panda_inertial.urdf")).getroot()
+    chain = [j for j in root.findall("joint") if j.get("type") == "revolute"][:7]
+    velocity = [float(j.find("limit").get("velocity")) for j in chain]
+    effort = [float(j.find("limit").get("effort")) for j in chain]
+    env = environment.load(write(tmp_path, panda_text(
+        'acceleration_deg_s2 = 500.0\njerk_deg_s3 = 200000.0\ntotal_time_s = 60.0\ntorque_nm = "urdf"\n')))
+    assert env.limits.velocity_deg_s == pytest.approx(np.rad2deg(velocity), rel=1e-15)
+    assert env.limits.torque_nm == tuple(effort)
+    env = environment.load(write(tmp_path, panda_text(
+        'velocity_deg_s = 100.0\nacceleration_deg_s2 = 500.0\njerk_deg_s3 = 200000.0\ntotal_time_s = 60.0\n')))
+    assert env.limits.velocity_deg_s == (100.0,) * 7 and env.limits.torque_nm is None
+
+
+REST = "jerk_deg_s3 = 200000.0\ntotal_time_s = 60.0\n"
+
+
+@pytest.mark.parametrize("limits, urdf_edit, needle", [
+    ("", None, None),     # a joint-space task: no URDF to read
+    ('acceleration_deg_s2 = "urdf"\n' + REST, None, "acceleration_deg_s2 cannot come from the URDF"),
+    ("acceleration_deg_s2 = 500.0\n" + REST, ('velocity="2.175"', 'velocity="0"'),
+     "joint 'panda_joint1' has velocity = '0' in its <limit velocity>"),
+])
+def test_limits_from_the_urdf_refused_where_it_cannot_give_them(limits, urdf_edit, needle, tmp_path):
+    from alcpso.base import resources
+
+    if needle is None:                  # a planar arm: "urdf" needs a URDF
+        text = MINIMAL.replace("velocity_deg_s = [10.0, 20.0]", 'velocity_deg_s = "urdf"')
+        with pytest.raises(InputError, match='velocity_deg_s = "urdf" needs a \\[robot\\] with model = "urdf"'):
+            environment.load(write(tmp_path, text))
+        return
+    text = panda_text(limits)
+    if urdf_edit is not None:
+        urdf = resources.data("robots", "panda_inertial.urdf").read_text().replace(*urdf_edit, 1)
+        (tmp_path / "arm.urdf").write_text(urdf)
+        text = text.replace(str(resources.data("robots", "panda_inertial.urdf")), str(tmp_path / "arm.urdf"))
+    with pytest.raises(InputError, match=needle.replace("(", "\\(").replace("[", "\\[")):
+        environment.load(write(tmp_path, text))

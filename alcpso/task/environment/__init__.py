@@ -22,7 +22,6 @@ from ...models import paths
 from ...schema import (
     MAX_MAGNITUDE,
     MIN_H,
-    MIN_TOTAL_TIME,
     ALCPSOSettings,
     Environment,
     IKSettings,
@@ -38,6 +37,7 @@ from ...schema import (
     Waypoints,
     describe,
 )
+from .limits_section import read_limits
 from .path_tolerance import check_budget_used as check_budget_used
 from .path_tolerance import check_tolerance
 from .path_tolerance import with_deviation as with_deviation
@@ -146,7 +146,7 @@ def from_dict(raw: dict[str, Any], defaults: dict[str, Any] | None = None, sourc
         from ...schema.task import MAX_COUNT
 
         check_count(path.plan_points, f"{where}: [path] plan_points", 512 * joints, MAX_COUNT, "plan points")
-    limits, objective = _limits(where, raw["limits"], joints, robot), _objective(where, raw["objective"])
+    limits, objective = read_limits(where, raw["limits"], joints, robot), _objective(where, raw["objective"])
     if objective.k_e > 0 and (robot is None or robot.model != "urdf"):      # as _limits does for torque_nm
         what = "a joint-space task" if robot is None else f"a {robot.model} arm"
         raise InputError(f"{where}: [objective] k_e = {objective.k_e:g} needs a [robot] with inertias "
@@ -326,33 +326,6 @@ def _waypoints(where: str, t: dict[str, Any]) -> Waypoints:
         raise InputError(f"{where}: [waypoints] joints_deg needs at least 2 plan points per joint, "
                          f"got {len(out[0])}")
     return Waypoints("table", tuple(out))
-
-
-def _limits(where: str, t: dict[str, Any], joints: int, robot: Robot | None) -> Limits:
-    need(where, "limits", t, Limits, optional=("torque_nm",))
-
-    def per_joint(key: str) -> tuple[float, ...]:
-        v = t[key]
-        if isinstance(v, list):
-            return vector(where, "limits", key, v, length=joints, positive=True)
-        return (number(where, "limits", key, v, positive=True),) * joints
-
-    torque = None
-    if "torque_nm" in t:
-        if robot is None or robot.model != "urdf":
-            what = "a joint-space task" if robot is None else f"a {robot.model} arm"
-            raise InputError(f"{where}: [limits] torque_nm needs a [robot] with inertias (model = \"urdf\"); "
-                             f"{what} has none")
-        torque = per_joint("torque_nm")
-    return Limits(per_joint("velocity_deg_s"), per_joint("acceleration_deg_s2"), per_joint("jerk_deg_s3"),
-                  _total_time(where, t["total_time_s"]), torque)
-
-
-def _total_time(where: str, value: Any) -> float:
-    tm = number(where, "limits", "total_time_s", value, positive=True)
-    if tm < MIN_TOTAL_TIME:
-        raise InputError(f"{where}: [limits] total_time_s must be at least {MIN_TOTAL_TIME:g} s, got {tm:g}")
-    return tm
 
 
 def _objective(where: str, t: dict[str, Any]) -> Objective:
