@@ -83,7 +83,7 @@ def panda_text(limits: str) -> str:
 
 def test_velocity_and_effort_limits_as_the_urdf_states_them(tmp_path):
     """A URDF's <limit velocity effort> are the robot's own: velocity_deg_s left out is the chain's
-    velocities in deg/s, torque_nm = "urdf" its efforts, exactly (no rounding by hand)."""
+    velocities in deg/s, torque_nm = "robot" its efforts, exactly (no rounding by hand)."""
     import xml.etree.ElementTree as ET
 
     from alcpso.base import resources
@@ -93,7 +93,7 @@ def test_velocity_and_effort_limits_as_the_urdf_states_them(tmp_path):
     velocity = [float(j.find("limit").get("velocity")) for j in chain]
     effort = [float(j.find("limit").get("effort")) for j in chain]
     env = environment.load(write(tmp_path, panda_text(
-        'acceleration_deg_s2 = 500.0\njerk_deg_s3 = 200000.0\ntotal_time_s = 60.0\ntorque_nm = "urdf"\n')))
+        'acceleration_deg_s2 = 500.0\njerk_deg_s3 = 200000.0\ntotal_time_s = 60.0\ntorque_nm = "robot"\n')))
     assert env.limits.velocity_deg_s == pytest.approx(np.rad2deg(velocity), rel=1e-15)
     assert env.limits.torque_nm == tuple(effort)
     env = environment.load(write(tmp_path, panda_text(
@@ -106,16 +106,16 @@ REST = "jerk_deg_s3 = 200000.0\ntotal_time_s = 60.0\n"
 
 @pytest.mark.parametrize("limits, urdf_edit, needle", [
     ("", None, None),     # a joint-space task: no URDF to read
-    ('acceleration_deg_s2 = "urdf"\n' + REST, None, "acceleration_deg_s2 cannot come from the URDF"),
+    ('acceleration_deg_s2 = "robot"\n' + REST, None, "missing key 'acceleration_deg_s2' (a URDF states velocity"),
     ("acceleration_deg_s2 = 500.0\n" + REST, ('velocity="2.175"', 'velocity="0"'),
-     "joint 'panda_joint1' has velocity = '0' in its <limit velocity>"),
+     "from the URDF's <limit velocity> of joint 'panda_joint1': '0' is not a positive number"),
 ])
 def test_limits_from_the_urdf_refused_where_it_cannot_give_them(limits, urdf_edit, needle, tmp_path):
     from alcpso.base import resources
 
-    if needle is None:                  # a planar arm: "urdf" needs a URDF
-        text = MINIMAL.replace("velocity_deg_s = [10.0, 20.0]", 'velocity_deg_s = "urdf"')
-        with pytest.raises(InputError, match='velocity_deg_s = "urdf" needs a \\[robot\\] with model = "urdf"'):
+    if needle is None:                  # a joint-space task: "robot" needs a URDF
+        text = MINIMAL.replace("velocity_deg_s = [10.0, 20.0]", 'velocity_deg_s = "robot"')
+        with pytest.raises(InputError, match='velocity_deg_s = "robot" needs a \\[robot\\] with model = "urdf"'):
             environment.load(write(tmp_path, text))
         return
     text = panda_text(limits)
@@ -124,4 +124,49 @@ def test_limits_from_the_urdf_refused_where_it_cannot_give_them(limits, urdf_edi
         (tmp_path / "arm.urdf").write_text(urdf)
         text = text.replace(str(resources.data("robots", "panda_inertial.urdf")), str(tmp_path / "arm.urdf"))
     with pytest.raises(InputError, match=needle.replace("(", "\\(").replace("[", "\\[")):
+        environment.load(write(tmp_path, text))
+
+
+PANDA_LIMITS = {"velocity": [2.175] * 4 + [2.61] * 3, "acceleration": [15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0],
+                "jerk": [7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0]}
+
+
+def joint_limits_yaml(drop: str | None = None) -> str:
+    """MoveIt's joint_limits.yaml for the Panda (Franka's published limits), as moveit_resources has it."""
+    lines = ["# joint_limits.yaml", "default_velocity_scaling_factor: 0.1", "joint_limits:"]
+    for j in range(7):
+        lines.append(f"  panda_joint{j + 1}:")
+        for kind, values in PANDA_LIMITS.items():
+            on = not (drop == kind and j == 6)
+            lines += [f"    has_{kind}_limits: {'true' if on else 'false'}", f"    max_{kind}: {values[j]}"]
+    return "\n".join(lines) + "\n"
+
+
+def test_limits_from_moveits_joint_limits_yaml(tmp_path):
+    """[robot] joint_limits names MoveIt's joint_limits.yaml: what [limits] leaves out comes from it (rad/s,
+    rad/s², rad/s³ to degrees, exactly), where it has the limit; what [limits] gives wins."""
+    (tmp_path / "joint_limits.yaml").write_text(joint_limits_yaml())
+    text = panda_text("total_time_s = 60.0\n").replace('tip_link = "panda_link8"',
+                                                        'tip_link = "panda_link8"\njoint_limits = "joint_limits.yaml"')
+    env = environment.load(write(tmp_path, text))
+    for key, kind in (("velocity_deg_s", "velocity"), ("acceleration_deg_s2", "acceleration"), ("jerk_deg_s3", "jerk")):
+        assert getattr(env.limits, key) == pytest.approx(np.rad2deg(PANDA_LIMITS[kind]), rel=1e-15), key
+    given = text.replace("total_time_s = 60.0", "total_time_s = 60.0\njerk_deg_s3 = 1e5")
+    env = environment.load(write(tmp_path, given))
+    assert env.limits.jerk_deg_s3 == (1e5,) * 7
+    (tmp_path / "joint_limits.yaml").write_text(joint_limits_yaml(drop="jerk"))
+    with pytest.raises(InputError, match="no has_jerk_limits: true with max_jerk for joint 'panda_joint7'"):
+        environment.load(write(tmp_path, text))
+
+
+@pytest.mark.parametrize("content, needle", [
+    ("joint_limits: [1, 2\n", "is not YAML"),
+    ("limits:\n  a: 1\n", "has no 'joint_limits:' table of joints"),
+    ("joint_limits:\n  panda_joint1: 3\n", "has no 'joint_limits:' table of joints"),
+])
+def test_a_bad_joint_limits_yaml_is_one_line(content, needle, tmp_path):
+    (tmp_path / "joint_limits.yaml").write_text(content)
+    text = panda_text("total_time_s = 60.0\n").replace('tip_link = "panda_link8"',
+                                                        'tip_link = "panda_link8"\njoint_limits = "joint_limits.yaml"')
+    with pytest.raises(InputError, match=needle):
         environment.load(write(tmp_path, text))

@@ -40,6 +40,8 @@ class Robot:
         Gravity in the base frame, m/s² (what the joint torques hold up).
     payload_kg : float
         A point mass carried at the tip, added to the last link of the chain (0: none).
+    joint_limits : str, optional
+        MoveIt's joint_limits.yaml of the arm (resolved path): limits ``[limits]`` leaves out.
     payload_com_mm : tuple of 3 float
         Where that mass sits, in the tip link's frame, mm.
     """
@@ -54,6 +56,7 @@ class Robot:
     gravity_m_s2: tuple[float, float, float] = (0.0, 0.0, -9.81)
     payload_kg: float = 0.0
     payload_com_mm: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    joint_limits: str | None = None
 
     @property
     def joints(self) -> int:

@@ -1,9 +1,11 @@
-"""The ``[limits]`` section: per-joint limits in degrees, or as the robot's URDF states them.
+"""The ``[limits]`` section: per-joint limits in degrees, or as the robot's own files state them.
 
-A URDF gives each movable joint ``<limit velocity="rad/s" effort="N m">``. With a URDF ``[robot]``,
-``velocity_deg_s`` left out (or ``"urdf"``) is the chain's URDF velocities, in deg/s; ``torque_nm =
-"urdf"`` is its efforts. Torque limits stay opt-in: they need the arm's inertias, which a kinematic
-URDF (one made for drawing) does not have.
+A robot's limits come in SI units from two files: the URDF's ``<limit velocity="rad/s" effort="N m">``
+per joint, and MoveIt's ``joint_limits.yaml`` (``max_velocity``, ``max_acceleration``, ``max_jerk``, each
+with its ``has_*_limits`` switch), which ``[robot] joint_limits`` names. With a URDF ``[robot]``, a key
+left out of ``[limits]`` (or given as ``"robot"``) is read from them: joint_limits.yaml where it has
+the limit, else the URDF (velocity and effort only), converted exactly to the key's unit. Torque limits
+stay opt-in (``torque_nm = "robot"``): they need the arm's inertias, which a kinematic URDF lacks.
 """
 
 from __future__ import annotations
@@ -15,22 +17,26 @@ from ...base.errors import InputError
 from ...schema import MIN_TOTAL_TIME, Limits, Robot
 from .values import need, number, vector
 
-FROM_URDF = "urdf"
-# The URDF attribute and the factor from its SI unit to the key's unit.
-URDF_LIMITS = {"velocity_deg_s": ("velocity", 180.0 / math.pi), "torque_nm": ("effort", 1.0)}
+FROM_ROBOT = "robot"
+DEG = 180.0 / math.pi
+# Per key: MoveIt's name in joint_limits.yaml, the URDF's <limit> attribute, the factor from SI.
+SOURCES = {"velocity_deg_s": ("velocity", "velocity", DEG), "acceleration_deg_s2": ("acceleration", None, DEG),
+           "jerk_deg_s3": ("jerk", None, DEG), "torque_nm": ("effort", "effort", 1.0)}
+MAX_YAML_JOINTS = 1000
 
 
 def read_limits(where: str, t: dict[str, Any], joints: int, robot: Robot | None) -> Limits:
     """The validated section; every message names the file, the section and the key."""
     urdf = robot is not None and robot.model == "urdf"
-    need(where, "limits", t, Limits, optional=("torque_nm",) + (("velocity_deg_s",) if urdf else ()))
+    need(where, "limits", t, Limits, optional=("torque_nm",) + (tuple(SOURCES) if urdf else ()))
+    files: dict[str, Any] = {}
 
     def per_joint(key: str) -> tuple[float, ...]:
-        v = t.get(key, FROM_URDF)
-        if v == FROM_URDF:
+        v = t.get(key, FROM_ROBOT)
+        if v == FROM_ROBOT:
             if not urdf:
-                raise InputError(f"{where}: [limits] {key} = \"urdf\" needs a [robot] with model = \"urdf\"")
-            return from_urdf(where, robot, key)
+                raise InputError(f"{where}: [limits] {key} = \"robot\" needs a [robot] with model = \"urdf\"")
+            return from_robot(where, robot, key, files)
         if isinstance(v, list):
             return vector(where, "limits", key, v, length=joints, positive=True)
         return (number(where, "limits", key, v, positive=True),) * joints
@@ -46,33 +52,64 @@ def read_limits(where: str, t: dict[str, Any], joints: int, robot: Robot | None)
                   total_time(where, t["total_time_s"]), torque)
 
 
-def from_urdf(where: str, robot: Robot, key: str) -> tuple[float, ...]:
-    """The chain's ``<limit>`` attribute of ``key``, base first, in the key's unit."""
+def from_robot(where: str, robot: Robot, key: str, files: dict[str, Any]) -> tuple[float, ...]:
+    """``key`` per chain joint, base first, from joint_limits.yaml or else the URDF, in the key's unit."""
     from ...models.urdf import read_urdf, urdf_chain
 
-    attribute, factor = URDF_LIMITS.get(key, (None, None))
-    if attribute is None:
-        raise InputError(f"{where}: [limits] {key} cannot come from the URDF (it states velocity and effort "
-                         "only); give it in [limits]")
-    try:
-        names = urdf_chain(robot.urdf, robot.base_link, robot.tip_link)
-        joints = {j.get("name"): j for j in read_urdf(robot.urdf).root.findall("joint")}
-    except ValueError as e:
-        raise InputError(f"{where}: [robot] urdf: {e}") from None
+    if "urdf" not in files:
+        try:
+            names = urdf_chain(robot.urdf, robot.base_link, robot.tip_link)
+            files["urdf"] = (names, {j.get("name"): j for j in read_urdf(robot.urdf).root.findall("joint")})
+        except ValueError as e:
+            raise InputError(f"{where}: [robot] urdf: {e}") from None
+        files["yaml"] = _joint_limits(where, robot.joint_limits) if robot.joint_limits else {}
+    names, joints = files["urdf"]
+    moveit, attribute, factor = SOURCES[key]
     out = []
     for name in names:
-        limit = joints[name].find("limit")
-        text = None if limit is None else limit.get(attribute)
+        entry = files["yaml"].get(name, {})
+        if entry.get(f"has_{moveit}_limits") is True and f"max_{moveit}" in entry:
+            text, said = entry[f"max_{moveit}"], f"joint_limits.yaml's max_{moveit} of joint {name!r}"
+        elif attribute is not None:
+            limit = joints[name].find("limit")
+            text = None if limit is None else limit.get(attribute)
+            said = f"the URDF's <limit {attribute}> of joint {name!r}"
+        elif not robot.joint_limits:
+            raise InputError(f"{where}: [limits] missing key '{key}' (a URDF states velocity and effort only; "
+                             "[robot] joint_limits may name MoveIt's joint_limits.yaml)")
+        else:
+            raise InputError(f"{where}: [limits] {key} is not given, and [robot] joint_limits has no "
+                             f"has_{moveit}_limits: true with max_{moveit} for joint {name!r}; give it in [limits]")
         try:
-            value = float(text) if text is not None else math.nan
-        except ValueError:
+            value = float(text) if text is not None and not isinstance(text, bool) else math.nan
+        except (TypeError, ValueError):
             value = math.nan
         if not (math.isfinite(value) and value > 0):
-            said = "no" if text is None else f"{attribute} = {text!r} in its"
-            raise InputError(f"{where}: [limits] {key} from the URDF: joint {name!r} has {said} <limit "
-                             f"{attribute}>, not a positive number; give {key} in [limits]")
+            raise InputError(f"{where}: [limits] {key} from {said}: {text!r} is not a positive number; give "
+                             f"{key} in [limits]")
         out.append(number(where, "limits", key, value * factor, positive=True))
     return tuple(out)
+
+
+def _joint_limits(where: str, path: str) -> dict[str, dict]:
+    """MoveIt's joint_limits.yaml: ``joint_limits: {joint: {has_velocity_limits: true, max_velocity: ...}}``."""
+    from ...base.inputs import read_bytes
+
+    try:
+        import yaml
+    except ImportError:
+        raise InputError(f"{where}: [robot] joint_limits needs PyYAML to read {path} (pip install pyyaml)") from None
+    data = read_bytes(path, "[robot] joint_limits file")
+    try:
+        doc = yaml.safe_load(data.decode("utf-8"))
+    except (yaml.YAMLError, UnicodeDecodeError) as e:
+        raise InputError(f"{where}: [robot] joint_limits {path} is not YAML: {' '.join(str(e).split())}") from None
+    table = doc.get("joint_limits") if isinstance(doc, dict) else None
+    if not isinstance(table, dict) or len(table) > MAX_YAML_JOINTS \
+            or not all(isinstance(v, dict) for v in table.values()):
+        raise InputError(f"{where}: [robot] joint_limits {path} has no 'joint_limits:' table of joints, each a "
+                         "table of has_*_limits and max_* keys (MoveIt's joint_limits.yaml)")
+    return {str(k): v for k, v in table.items()}
 
 
 def total_time(where: str, value: Any) -> float:

@@ -22,13 +22,14 @@ MAX_PAYLOAD_KG = 1e4            # the largest industrial arms carry about 2.3 t
 MAX_PAYLOAD_OFFSET_MM = 1e4
 
 _MODELS = {"planar": ("link_lengths_mm", "start_deg"), "dh": ("dh", "start_deg"),
-           "urdf": ("urdf", "base_link", "tip_link", "start_deg", "gravity_m_s2", "payload_kg", "payload_com_mm")}
+           "urdf": ("urdf", "base_link", "tip_link", "start_deg", "gravity_m_s2", "payload_kg", "payload_com_mm",
+                    "joint_limits")}
 _DYNAMICS = ("gravity_m_s2", "payload_kg", "payload_com_mm")     # optional: a URDF arm's inertias carry them
 
 
 def robot(where: str, t: dict[str, Any], folder: FilePath) -> Robot:
     """The [robot] table ``t`` read; a URDF file is found relative to ``folder`` (the environment's)."""
-    model = variant(where, "robot", t, "model", "planar", _MODELS, optional=_DYNAMICS)
+    model = variant(where, "robot", t, "model", "planar", _MODELS, optional=_DYNAMICS + ("joint_limits",))
     if model == "planar":
         lengths = vector(where, "robot", "link_lengths_mm", t["link_lengths_mm"], positive=True)
         start = vector(where, "robot", "start_deg", t["start_deg"], length=len(lengths))
@@ -73,7 +74,13 @@ def robot(where: str, t: dict[str, Any], folder: FilePath) -> Robot:
         if max(map(abs, extra["payload_com_mm"])) > MAX_PAYLOAD_OFFSET_MM:
             raise InputError(f"{where}: [robot] payload_com_mm must be within {MAX_PAYLOAD_OFFSET_MM:g} mm of "
                              f"the tip, got {list(extra['payload_com_mm'])}")
-    if extra and not any(link.find("inertial") is not None for link in read_urdf(urdf).root.findall("link")):
+    if "joint_limits" in t:                 # read with [limits], for the keys that section leaves out
+        if not isinstance(t["joint_limits"], str) or not t["joint_limits"]:
+            raise InputError(f"{where}: [robot] joint_limits must be the name of MoveIt's joint_limits.yaml, "
+                             f"got {t['joint_limits']!r}")
+        extra["joint_limits"] = str((folder / t["joint_limits"]).resolve())
+    dynamics = {k: v for k, v in extra.items() if k in _DYNAMICS}
+    if dynamics and not any(link.find("inertial") is not None for link in read_urdf(urdf).root.findall("link")):
         key = next(k for k in _DYNAMICS if k in t)
         raise InputError(f"{where}: [robot] {key} is for the torques of an arm with inertias, and "
                          f"{urdf.name} has no <inertial>: remove {key}, or use a URDF with inertias")
