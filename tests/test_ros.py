@@ -125,3 +125,76 @@ def test_an_arm_without_joint_names_and_standard_output(capsys):
     msg = yaml.safe_load(out.split("\n---\n")[0])
     assert msg["joint_names"] == ["q1", "q2", "q3"] and len(msg["points"]) == 9
     assert msg["points"][0]["effort"] == [] and msg["points"][-1]["time_from_start"]["sec"] == 26
+
+
+UR5_JOINTS = ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint",
+              "wrist_3_joint"]
+
+
+def ur5_limits_yaml(folder, drop=None):
+    """MoveIt's joint_limits.yaml with ur5_torque's limits (90 deg/s, 360 deg/s², 1800 deg/s³) in SI."""
+    lines = ["joint_limits:"]
+    for name in UR5_JOINTS:
+        lines.append(f"  {name}:")
+        for kind, value in (("velocity", 90.0), ("acceleration", 360.0), ("jerk", 1800.0)):
+            on = "false" if kind == drop else "true"
+            lines += [f"    has_{kind}_limits: {on}", f"    max_{kind}: {float(np.deg2rad(value))!r}"]
+    path = folder / "joint_limits.yaml"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def retime(*argv):
+    stdout = io.StringIO()
+    with contextlib.redirect_stdout(stdout):
+        code = cli.main(["retime", *map(str, argv)])
+    return code, stdout.getvalue()
+
+
+def test_retime_of_a_joint_path_holds_every_limit_at_1khz(ur5, tmp_path):
+    """The plan's own JointTrajectory, its times dropped, retimed on the URDF with joint_limits.yaml:
+    the waypoints are its plan points, every 1 kHz sample within the limits, and without the torque
+    limits it is no slower; the same path as a CSV of joint names gives the same answer."""
+    env, plan, solved = ur5
+    urdf = resources.data("robots", "ur5_inertial.urdf")
+    limits = ur5_limits_yaml(tmp_path)
+    code, out = retime("--path", plan, "--urdf", urdf, "--joint-limits", limits, "--json",
+                       "--csv", tmp_path / "t.csv", "--rate", 1000)
+    assert code == 0
+    r = json.loads(out)
+    msg = yaml.safe_load(plan.read_text().split("\n---\n")[0])
+    np.testing.assert_allclose(np.array(r["plan_points_deg"]),
+                               np.rad2deg([p["positions"] for p in msg["points"]]).T, rtol=1e-15, atol=1e-12)
+    assert r["feasible"] and r["csv_check"]["worst_ratio"] <= 1 + 1e-9
+    assert r["total_time"] <= solved["total_time"] + 1e-9
+    csv_path = tmp_path / "path.csv"
+    rows = [",".join(UR5_JOINTS)] + [",".join(repr(x) for x in p["positions"]) for p in msg["points"]]
+    csv_path.write_text("\n".join(rows) + "\n")
+    code, out = retime("--path", csv_path, "--urdf", urdf, "--joint-limits", limits, "--json")
+    assert code == 0 and json.loads(out)["h"] == r["h"]
+
+
+@pytest.mark.parametrize("edit, extra, needle", [
+    (lambda rows: rows, ["--max-time", "-1"], "--max-time must be a positive number of seconds"),
+    (lambda rows: ["elbow_joint,shoulder_lift_joint"] + [",".join(r.split(",")[2:0:-1]) for r in rows[1:]], [],
+     "chain"),
+    (lambda rows: [rows[0].replace("shoulder_pan_joint", "nope")] + rows[1:], [], "joint 'nope' is not a joint"),
+    (lambda rows: rows[:2] + ["0,0,0,x,0,0"], [], "waypoint 2, joint 'wrist_1_joint': 'x' is not a finite number"),
+    (lambda rows: rows[:2] + ["0,0,0"], [], "waypoint 2 has 3 values for 6 joints"),
+    (lambda rows: rows[:2], [], "1 waypoints; a path needs 2"),
+    (lambda rows: rows, ["--no-limits"], "--joint-limits is needed"),
+    (lambda rows: rows, ["--drop-jerk"], "has no has_jerk_limits: true with max_jerk"),
+])
+def test_bad_retime_input_is_one_line(edit, extra, needle, tmp_path, capsys):
+    pytest.importorskip("pinocchio")
+    rows = [",".join(UR5_JOINTS), "0,-1.5,1.5,-1.5,-1.5,0", "0.2,-1.4,1.4,-1.6,-1.5,0.1", "0.4,-1.3,1.3,-1.7,-1.5,0.2"]
+    path = tmp_path / "path.csv"
+    path.write_text("\n".join(edit(rows)) + "\n")
+    limits = ur5_limits_yaml(tmp_path, drop="jerk" if "--drop-jerk" in extra else None)
+    flags = [] if "--no-limits" in extra else ["--joint-limits", str(limits)]
+    extra = [e for e in extra if e not in ("--no-limits", "--drop-jerk")]
+    code = cli.main(["retime", "--path", str(path), "--urdf", str(resources.data("robots", "ur5_inertial.urdf")),
+                     *flags, *extra])
+    err = capsys.readouterr().err
+    first, *rest = needle.split(" ... ")
+    assert code == 2 and first in err and all(r in err for r in rest) and err.count("\n") == 1, err

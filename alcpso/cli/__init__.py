@@ -1,4 +1,4 @@
-"""Command line: ``alcpso ik | evaluate | solve | pareto | reproduce | study``.
+"""Command line: ``alcpso ik | evaluate | solve | retime | pareto | reproduce | study``.
 
 One module per command, each with ``add_parser(sub)`` and ``run(args) -> int``. Command code lives
 here, not in the library: the library raises :class:`~alcpso.base.errors.InputError` naming the parameter
@@ -12,10 +12,10 @@ import errno
 import sys
 
 from ..base.errors import Infeasible, InputError
-from . import evaluate, ik, pareto, reproduce, solve, study
+from . import evaluate, ik, pareto, reproduce, retime, solve, study
 from .common import EXIT_INFEASIBLE, EXIT_INPUT, EXIT_INTERRUPTED, EXIT_OK, Parser, show_progress
 
-COMMANDS = (ik, evaluate, solve, pareto, reproduce, study)
+COMMANDS = (ik, evaluate, solve, retime, pareto, reproduce, study)
 
 __all__ = ["EXIT_INFEASIBLE", "EXIT_INPUT", "EXIT_INTERRUPTED", "EXIT_OK", "build_parser", "main"]
 

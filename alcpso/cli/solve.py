@@ -91,8 +91,9 @@ def _refining(env) -> bool:
                                      env.path.orientation_deviation_deg is not None)
 
 
-def run(args) -> int:
-    """``alcpso solve``: one solve of the task, with its checks and the outputs asked for."""
+def run(args, env=None) -> int:
+    """``alcpso solve``: one solve of the task (``--env``, or ``env`` as ``retime`` builds it), with its
+    checks and the outputs asked for."""
     from types import SimpleNamespace
 
     from ..base.outputs import STDOUT, target
@@ -100,7 +101,7 @@ def run(args) -> int:
     from ..task.environment import check_alpha, check_budget_used, check_k_t, check_seed, with_deviation
     from ..task.torques import check_static
 
-    env = environment(args)
+    env = environment(args) if env is None else env
     if args.deviation_mm is not None:
         env = with_deviation(env, args.deviation_mm, "--deviation-mm")
     check_budget_used(env)

@@ -62,7 +62,8 @@ def from_robot(where: str, robot: Robot, key: str, files: dict[str, Any]) -> tup
             files["urdf"] = (names, {j.get("name"): j for j in read_urdf(robot.urdf).root.findall("joint")})
         except ValueError as e:
             raise InputError(f"{where}: [robot] urdf: {e}") from None
-        files["yaml"] = _joint_limits(where, robot.joint_limits) if robot.joint_limits else {}
+        files["yaml"] = read_joint_limits(f"{where}: [robot] joint_limits", robot.joint_limits) \
+            if robot.joint_limits else {}
     names, joints = files["urdf"]
     moveit, attribute, factor = SOURCES[key]
     out = []
@@ -91,24 +92,24 @@ def from_robot(where: str, robot: Robot, key: str, files: dict[str, Any]) -> tup
     return tuple(out)
 
 
-def _joint_limits(where: str, path: str) -> dict[str, dict]:
+def read_joint_limits(where: str, path: str) -> dict[str, dict]:
     """MoveIt's joint_limits.yaml: ``joint_limits: {joint: {has_velocity_limits: true, max_velocity: ...}}``."""
     from ...base.inputs import read_bytes
 
     try:
         import yaml
     except ImportError:
-        raise InputError(f"{where}: [robot] joint_limits needs PyYAML to read {path} (pip install pyyaml)") from None
-    data = read_bytes(path, "[robot] joint_limits file")
+        raise InputError(f"{where}: reading {path} needs PyYAML (pip install pyyaml)") from None
+    data = read_bytes(path, f"{where} file")
     try:
         doc = yaml.safe_load(data.decode("utf-8"))
     except (yaml.YAMLError, UnicodeDecodeError) as e:
-        raise InputError(f"{where}: [robot] joint_limits {path} is not YAML: {' '.join(str(e).split())}") from None
+        raise InputError(f"{where} {path}: is not YAML: {' '.join(str(e).split())}") from None
     table = doc.get("joint_limits") if isinstance(doc, dict) else None
     if not isinstance(table, dict) or len(table) > MAX_YAML_JOINTS \
             or not all(isinstance(v, dict) for v in table.values()):
-        raise InputError(f"{where}: [robot] joint_limits {path} has no 'joint_limits:' table of joints, each a "
-                         "table of has_*_limits and max_* keys (MoveIt's joint_limits.yaml)")
+        raise InputError(f"{where} {path}: has no 'joint_limits:' table of joints, each a table of has_*_limits "
+                         "and max_* keys (MoveIt's joint_limits.yaml)")
     return {str(k): v for k, v in table.items()}
 
 

@@ -1,0 +1,96 @@
+"""A planner's joint path, the usual input of a time parameterisation: waypoints with joint names, in radians.
+
+Two forms are read: a CSV whose header names the joints and whose rows are waypoints (radians), and a
+``trajectory_msgs/JointTrajectory`` as YAML, as ``ros2 topic echo`` prints it (its points' positions;
+their times, if any, are ignored: giving them is the retiming's job). Both are read with the input cap
+of every file, and every value must be a finite number.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..base.errors import InputError
+from ..base.inputs import read_bytes
+
+MAX_WAYPOINTS = 100_000
+
+
+@dataclass(frozen=True)
+class JointPath:
+    """Joint names, base first, and the waypoints (points, joints) in radians."""
+
+    names: tuple[str, ...]
+    positions: np.ndarray
+
+
+def read(path, what: str = "--path") -> JointPath:
+    r"""The joint path in ``path`` (.csv, or .yaml / .yml holding a JointTrajectory); InputError naming ``what``.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> f = pathlib.Path(tempfile.mkdtemp()) / "p.csv"
+    >>> _ = f.write_text("j1,j2\n0,0\n0.5,-0.25\n")
+    >>> p = read(f)
+    >>> p.names, p.positions.tolist()
+    (('j1', 'j2'), [[0.0, 0.0], [0.5, -0.25]])
+    """
+    name = str(path)
+    data = read_bytes(path, f"{what} file")
+    try:
+        text = data.decode("utf-8").removeprefix("\ufeff")
+    except UnicodeDecodeError as e:
+        raise InputError(f"{what} {name}: not UTF-8 text (byte {e.start})") from None
+    if name.lower().endswith((".yaml", ".yml")):
+        names, rows = _from_yaml(text, f"{what} {name}")
+    elif name.lower().endswith(".csv"):
+        names, rows = _from_csv(text, f"{what} {name}")
+    else:
+        raise InputError(f"{what} {name}: give a .csv (joint names, then a waypoint a row, radians) or a .yaml "
+                         "(a trajectory_msgs/JointTrajectory)")
+    where = f"{what} {name}"
+    if len(set(names)) != len(names) or not all(names):
+        raise InputError(f"{where}: the joint names must be distinct and non-empty, got {list(names)}")
+    if not 2 <= len(rows) <= MAX_WAYPOINTS:
+        raise InputError(f"{where}: {len(rows)} waypoints; a path needs 2 to {MAX_WAYPOINTS}")
+    q = np.empty((len(rows), len(names)))
+    for k, row in enumerate(rows):
+        if len(row) != len(names):
+            raise InputError(f"{where}: waypoint {k + 1} has {len(row)} values for {len(names)} joints")
+        for j, v in enumerate(row):
+            try:
+                x = float(v) if not isinstance(v, bool) else math.nan
+            except (TypeError, ValueError):
+                x = math.nan
+            if not math.isfinite(x):
+                raise InputError(f"{where}: waypoint {k + 1}, joint {names[j]!r}: {v!r} is not a finite number")
+            q[k, j] = x
+    return JointPath(tuple(names), q)
+
+
+def _from_csv(text: str, where: str):
+    rows = [r for r in csv.reader(io.StringIO(text)) if r and any(cell.strip() for cell in r)]
+    if not rows:
+        raise InputError(f"{where}: empty; the first row names the joints")
+    return [c.strip() for c in rows[0]], [[c.strip() for c in r] for r in rows[1:]]
+
+
+def _from_yaml(text: str, where: str):
+    import yaml
+
+    try:
+        doc = next(iter(yaml.safe_load_all(text)), None)
+    except yaml.YAMLError as e:
+        raise InputError(f"{where}: not YAML ({' '.join(str(e).split())})") from None
+    names = doc.get("joint_names") if isinstance(doc, dict) else None
+    points = doc.get("points") if isinstance(doc, dict) else None
+    if not isinstance(names, list) or not isinstance(points, list) \
+            or not all(isinstance(p, dict) and isinstance(p.get("positions"), list) for p in points):
+        raise InputError(f"{where}: not a JointTrajectory (joint_names, and points with positions)")
+    return [str(n) for n in names], [p["positions"] for p in points]
