@@ -23,14 +23,18 @@ def forced(name, large_intervals=3):
     return env.with_changes(recommended=replace(env.recommended, large_intervals=large_intervals))
 
 
+def slsqp_only(env, **changes):
+    """The task with the recommended solver's SLSQP path at every size (the reference of its large path)."""
+    return env.with_changes(recommended=replace(env.recommended, large_intervals=10**9, **changes))
+
+
 @pytest.mark.parametrize("name", ["circle_25", "random_6x25", "five_joint"])
 def test_same_optimum_as_slsqp_and_exactly_feasible(name):
     env = problems.task(name)
     for k_t in (1.0, 0.5, 0.0):
         p = TimeJerkProblem.from_environment(env, k_t=k_t)
         a = largescale.run(p)
-        ref = solve(p, "recommended", env.with_changes(recommended=replace(env.recommended, pool=16, polish=1)),
-                    seed=1)
+        ref = solve(p, "recommended", slsqp_only(env, pool=16, polish=1), seed=1)
         assert ref.message.startswith("recommended: SLSQP")
         assert a.max_violation <= 1e-7 and p.evaluate(a.h[None]).max_violation[0] <= 1e-7
         assert abs(a.objective - ref.objective) <= 1e-6 * abs(ref.objective), (k_t, a.objective, ref.objective)
@@ -54,7 +58,7 @@ def test_without_casadi_the_slsqp_path_runs_and_one_line_says_what_to_install(mo
     r = recommended(p, env.recommended, env.sqp, seed=1, say=lines.append)
     assert r.message.startswith("recommended: SLSQP") and r.feasible
     assert len(lines) == 1 and 'pip install "alcpso[dense]"' in lines[0]
-    ref = solve(p, env=problems.task("paper"), seed=1)
+    ref = solve(p, env=slsqp_only(problems.task("paper")), seed=1)
     assert np.array_equal(r.h, ref.h)
 
 
