@@ -85,7 +85,8 @@ def _from_yaml(text: str, where: str):
     import yaml
 
     try:
-        doc = next(iter(yaml.safe_load_all(text)), None)
+        loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)      # libyaml's, where PyYAML has it: 10x
+        doc = next(iter(yaml.load_all(text, Loader=loader)), None)
     except yaml.YAMLError as e:
         raise InputError(f"{where}: not YAML ({' '.join(str(e).split())})") from None
     names = doc.get("joint_names") if isinstance(doc, dict) else None

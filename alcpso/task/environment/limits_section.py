@@ -102,7 +102,7 @@ def read_joint_limits(where: str, path: str) -> dict[str, dict]:
         raise InputError(f"{where}: reading {path} needs PyYAML (pip install pyyaml)") from None
     data = read_bytes(path, f"{where} file")
     try:
-        doc = yaml.safe_load(data.decode("utf-8"))
+        doc = yaml.load(data.decode("utf-8"), Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
     except (yaml.YAMLError, UnicodeDecodeError) as e:
         raise InputError(f"{where} {path}: is not YAML: {' '.join(str(e).split())}") from None
     table = doc.get("joint_limits") if isinstance(doc, dict) else None
