@@ -397,6 +397,9 @@ LINE = 'kind = "line"\nstart_mm = [{a}]\nend_mm = [{b}]\nramp_mm = 50.0\nramp_ti
 
 BAD = {
     "dh row": (puma_text(dh=[[0.0, 90.0, 0.0]] + PUMA["dh"][1:]), "dh row 1 has 3 values"),
+    # with task = "pose" the null-space row was dropped without a word
+    "pose with an additional task": (puma_text(ik_extra="additional_task = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0]"),
+                                     '[ik] additional_task is a row of task = "position"'),
     "urdf missing": (urdf_text(urdf="nowhere.urdf"), "file not found"),
     "urdf malformed": (urdf_text(urdf="broken.urdf"), "not well-formed XML"),
     "tip link": (urdf_text(tip="flange"), "no link 'flange' (tip_link)"),

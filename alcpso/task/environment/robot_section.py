@@ -104,6 +104,10 @@ def fit_ik(where: str, ik: IKSettings, own: dict[str, Any], robot: Robot | None)
         raise InputError(f"{where}: [ik] additional_task needs {n} values (one per joint) or [] for none, "
                          f"got {len(extra)}")
     if ik.task == "pose":
+        if own.get("additional_task"):       # it was dropped without a word
+            raise InputError(f"{where}: [ik] additional_task is a row of task = \"position\"; with task = "
+                             "\"pose\" the orientation rows take its place and it would not be used: remove it, "
+                             "or use task = \"position\"")
         extra = ()
         rows = robot.dimension + (1 if robot.dimension == 2 else 3)
         what = "x, y and the orientation" if robot.dimension == 2 else "x, y, z and 3 of orientation"
