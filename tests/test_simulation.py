@@ -97,3 +97,16 @@ def test_an_unstable_simulation_is_one_clear_error_and_no_log_file(tmp_path, mon
         simulation.simulate(slow(), robot(), "rnea", bandwidth_hz=5e3, settle_s=0.0)
     assert list(tmp_path.iterdir()) == []
     simulation.simulate(slow(0.5), robot(), "rnea", settle_s=0.0)      # the next run is not affected
+
+
+def test_the_physics_runs_on_the_shipped_task_when_the_environments_arm_has_no_inertias():
+    """make reproduce on the paper's planar arm printed "no physics check" and wrote no figure: the check
+    now runs the shipped ur5_torque instead, and says so; an arm with inertias runs itself."""
+    import alcpso
+
+    task, said = simulation.physics_task(alcpso.load(), "ur5_torque")
+    assert task.robot.model == "urdf" and "no physics check" in said and "ur5_torque" in said
+    ur5 = problems.task("ur5_torque")
+    assert simulation.physics_task(ur5, "ur5_torque") == (ur5, None)
+    task, said = simulation.physics_task(alcpso.load(), None)
+    assert task is None and said.endswith("has none") or "no physics check" in said

@@ -80,6 +80,37 @@ class Flexible:
                 raise InputError(f"{name} must be positive and finite, got {v!r}")
 
 
+def physics_task(env, fallback: str | None = None):
+    """The task the physics check runs: ``env`` when MuJoCo can run its arm, else the shipped task
+    ``fallback`` (a URDF arm with inertias, so that the check runs on any task), else None; and a line
+    saying why ``env``'s arm was not run (None when it was).
+
+    Examples
+    --------
+    >>> import alcpso
+    >>> task, why = physics_task(alcpso.load(), "ur5_torque")     # the paper's planar arm has no inertias
+    >>> task.robot.model, why.split(": ")[1]
+    ('urdf', 'no physics check')
+    """
+    def why_not(e):
+        try:
+            build(e.robot)
+        except InputError as error:
+            return f"{e.source}: no physics check: {error}"
+        return None
+
+    why = why_not(env)
+    if why is None:
+        return env, None
+    if fallback is not None:
+        from ..task import problems
+
+        shipped = problems.task(fallback)
+        if why_not(shipped) is None:
+            return shipped, f"{why}; the shipped task {fallback} (data/problems/{fallback}.toml) runs instead"
+    return None, why
+
+
 def build(robot, flexible: Flexible | None = None):
     """The MuJoCo model of an environment's ``[robot]`` (a URDF arm with inertias) and its payload.
 
