@@ -162,6 +162,9 @@ def run(args, env=None) -> int:
         from ..ros import joint_trajectory
 
         joint_trajectory.write(outputs["--trajectory-out"], prob.trajectory(result.h), joint_names(env, prob), dyn)
+    from ..task.ranges import check as check_ranges
+
+    ranges = check_ranges(prob.trajectory(result.h), env.robot)          # a URDF arm's joint ranges, 1 kHz
     deviation = orientation = None
     if refined is not None:
         deviation, orientation = refined.deviation, refined.orientation
@@ -186,6 +189,8 @@ def run(args, env=None) -> int:
             out["refinement"] = [r.record() for r in refined.rounds]
         if dyn is not None:
             out["peak_torque_nm"] = peak_torques(dyn, prob.trajectory(result.h)).tolist()
+        if ranges is not None:
+            out["joint_ranges"] = {"met": ranges.met, "worst_joint": ranges.joint, "outside_deg": ranges.outside_deg}
         if csv_check is not None:
             out["csv_check"] = {"samples": csv_check.samples, "rate_hz": rate,
                                 "worst": csv_check.worst, "worst_ratio": csv_check.worst_ratio}
@@ -227,6 +232,9 @@ def run(args, env=None) -> int:
     if not result.feasible:
         print(f"alcpso: no feasible point found: max violation {result.max_violation:.3g} on "
               f"{result.worst_constraint}", file=sys.stderr)
-    if not result.feasible or (refined is not None and not refined.met):
+    outside = ranges is not None and not ranges.met
+    if outside:
+        print(f"alcpso: {ranges.line()}", file=sys.stderr)
+    if not result.feasible or (refined is not None and not refined.met) or outside:
         return EXIT_INFEASIBLE
     return EXIT_OK
