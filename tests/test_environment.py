@@ -159,6 +159,24 @@ def test_limits_from_moveits_joint_limits_yaml(tmp_path):
         environment.load(write(tmp_path, text))
 
 
+def test_joint_ranges_from_moveits_yaml_else_the_urdf(tmp_path):
+    """position_deg left out: joint_limits.yaml's min/max_position where has_position_limits is true, else the
+    URDF's <limit lower upper>; given in [limits], it wins; a yaml range that is none is one line."""
+    extra = "  panda_joint2:\n    has_position_limits: true\n    min_position: -0.5\n    max_position: 0.25\n"
+    (tmp_path / "joint_limits.yaml").write_text(joint_limits_yaml().replace("  panda_joint2:\n", extra, 1))
+    text = panda_text("total_time_s = 60.0\n").replace('tip_link = "panda_link8"',
+                                                        'tip_link = "panda_link8"\njoint_limits = "joint_limits.yaml"')
+    env = environment.load(write(tmp_path, text))
+    assert env.limits.position_deg[1] == pytest.approx(tuple(np.rad2deg([-0.5, 0.25])), rel=1e-15)
+    assert env.limits.position_deg[0] == pytest.approx(tuple(np.rad2deg([-2.8973, 2.8973])), rel=1e-15)
+    given = text.replace("total_time_s = 60.0", "total_time_s = 60.0\nposition_deg = " + str([[-10.0, 10.0]] * 7))
+    assert environment.load(write(tmp_path, given)).limits.position_deg == ((-10.0, 10.0),) * 7
+    (tmp_path / "joint_limits.yaml").write_text(joint_limits_yaml().replace("  panda_joint2:\n",
+                                                                            extra.replace("-0.5", "0.3"), 1))
+    with pytest.raises(InputError, match="position_deg from joint_limits.yaml's min/max_position of 'panda_joint2'"):
+        environment.load(write(tmp_path, text))
+
+
 @pytest.mark.parametrize("content, needle", [
     ("joint_limits: [1, 2\n", "is not YAML"),
     ("limits:\n  a: 1\n", "has no 'joint_limits:' table of joints"),

@@ -337,8 +337,6 @@ def test_task_file_through_the_cli(name, capsys, tmp_path):
     assert cli.main(["solve", "--env", str(problem_file(name)), "--json", "--seed", "3",
                      "--rrd", str(tmp_path / "run.rrd")]) == 0
     out = capsys.readouterr().out.strip().splitlines()
-    import json
-
     r = json.loads(out[-1])
     assert r["feasible"] and set(r["path_deviation_mm"]) == {"max", "rms"}
     assert (tmp_path / "run.rrd").is_file()
@@ -509,23 +507,3 @@ def test_long_runs_report_progress(env, monkeypatch):
     arm, path = waypoints.task_of(env.with_changes(waypoints=schema.Waypoints("ik", None)))
     ik.solve_ik(arm, env.robot.start_deg, path, env.ik, path.plan_times(), progress=seen.append)
     assert seen and all(0.0 <= f <= 1.0 for f in seen) and seen == sorted(seen)
-
-
-def test_a_plan_outside_a_joint_range_of_its_urdf_exits_3_naming_the_joint(tmp_path, capsys):
-    """Joint ranges were ignored: a plan that drove q1 past its URDF range exited 0 with no word. The ranges
-    are not a limit family yet, but the verdict holds them at 1 kHz: one line naming the joint, exit 3."""
-    pytest.importorskip("pinocchio")
-    from alcpso import cli
-
-    urdf = resources.data("robots", "panda_inertial.urdf").read_text()
-    tight = urdf.replace('lower="-2.8973" upper="2.8973"', 'lower="-0.1" upper="0.1"', 1)
-    assert tight != urdf
-    (tmp_path / "panda.urdf").write_text(tight)
-    text = resources.data("problems", "panda_rectangle.toml").read_text()
-    (tmp_path / "task.toml").write_text(text.replace('urdf = "../robots/panda_inertial.urdf"',
-                                                     f'urdf = "{tmp_path / "panda.urdf"}"'))
-    code = cli.main(["solve", "--env", str(tmp_path / "task.toml"), "--json"])
-    out, err = capsys.readouterr()
-    assert code == 3 and json.loads(out)["joint_ranges"]["met"] is False
-    line = [x for x in err.splitlines() if x.startswith("alcpso: joint")]
-    assert len(line) == 1 and "joint 'panda_joint1' reaches" in line[0] and "[-5.73, 5.73] deg" in line[0], err

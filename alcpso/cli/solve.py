@@ -86,6 +86,20 @@ def joint_names(env, problem) -> list[str]:
     return [f"q{j + 1}" for j in range(problem.joints)]
 
 
+def range_verdict(problem, result, names) -> dict | None:
+    """The joint ranges' verdict of a result, from the position family's columns of its g: met, the worst
+    joint's name and range, how far outside (deg, 0 within); None for a task without ranges."""
+    from ..solvers.result import STRICT
+
+    cols = [i for i, name in enumerate(problem.constraint_names) if name.startswith("position[q")]
+    if not cols:
+        return None
+    k = max(cols, key=lambda i: result.g[i])
+    j = int(problem.constraint_names[k][len("position[q"):-1]) - 1
+    return {"met": bool(result.g[k] <= STRICT), "worst_joint": names[j], "outside_deg": max(float(result.g[k]), 0.0),
+            "range_deg": problem.limits.position_deg[j]}
+
+
 def _refining(env) -> bool:
     return env.path is not None and (env.path.deviation_mm is not None or
                                      env.path.orientation_deviation_deg is not None)
@@ -162,9 +176,7 @@ def run(args, env=None) -> int:
         from ..ros import joint_trajectory
 
         joint_trajectory.write(outputs["--trajectory-out"], prob.trajectory(result.h), joint_names(env, prob), dyn)
-    from ..task.ranges import check as check_ranges
-
-    ranges = check_ranges(prob.trajectory(result.h), env.robot)          # a URDF arm's joint ranges, 1 kHz
+    ranges = range_verdict(prob, result, joint_names(env, prob))          # the joint ranges, as held exactly
     deviation = orientation = None
     if refined is not None:
         deviation, orientation = refined.deviation, refined.orientation
@@ -190,7 +202,7 @@ def run(args, env=None) -> int:
         if dyn is not None:
             out["peak_torque_nm"] = peak_torques(dyn, prob.trajectory(result.h)).tolist()
         if ranges is not None:
-            out["joint_ranges"] = {"met": ranges.met, "worst_joint": ranges.joint, "outside_deg": ranges.outside_deg}
+            out["joint_ranges"] = {k: ranges[k] for k in ("met", "worst_joint", "outside_deg")}
         if csv_check is not None:
             out["csv_check"] = {"samples": csv_check.samples, "rate_hz": rate,
                                 "worst": csv_check.worst, "worst_ratio": csv_check.worst_ratio}
@@ -232,9 +244,11 @@ def run(args, env=None) -> int:
     if not result.feasible:
         print(f"alcpso: no feasible point found: max violation {result.max_violation:.3g} on "
               f"{result.worst_constraint}", file=sys.stderr)
-    outside = ranges is not None and not ranges.met
+    outside = ranges is not None and not ranges["met"]
     if outside:
-        print(f"alcpso: {ranges.line()}", file=sys.stderr)
+        lo, hi = ranges["range_deg"]
+        print(f"alcpso: joint {ranges['worst_joint']!r} leaves its range [{lo:.4g}, {hi:.4g}] deg by "
+              f"{ranges['outside_deg']:.3g} deg ([limits] position_deg)", file=sys.stderr)
     if not result.feasible or (refined is not None and not refined.met) or outside:
         return EXIT_INFEASIBLE
     return EXIT_OK

@@ -65,7 +65,8 @@ class LimitCheck:
 
 
 def check_samples(t, samples, limits: Limits) -> LimitCheck:
-    """Peaks of sampled |v|, |a|, |jerk| (and |torque|, when sampled and limited) against the limits.
+    """Peaks of sampled |v|, |a|, |jerk| (and |torque|, when sampled and limited, and the position, when
+    the joints have ranges) against the limits.
 
     The jerk peak is the larger of the sampled jerk and the acceleration's change between consecutive
     samples over their spacing: the jerk a controller running at this rate sees, which also catches a
@@ -109,6 +110,15 @@ def check_samples(t, samples, limits: Limits) -> LimitCheck:
     if "torque" in samples and getattr(limits, "torque_nm", None) is not None:
         peak["torque"] = np.abs(np.asarray(samples["torque"], float)).max(axis=0)
         ratio["torque"] = peak["torque"] / np.asarray(limits.torque_nm, float)
+    if "position" in samples and getattr(limits, "position_deg", None) is not None:
+        # the joint ranges: |q - middle| over half the range (above 1 is outside); an open side is not a bound
+        lo, hi = np.asarray(limits.position_deg, float).T
+        q = np.asarray(samples["position"], float)
+        both = np.isfinite(lo) & np.isfinite(hi)
+        mid, half = np.where(both, (lo + hi) / 2, 0.0), np.where(both, (hi - lo) / 2, 1.0)
+        one = np.maximum(np.where(np.isfinite(hi), q - hi, -np.inf), np.where(np.isfinite(lo), lo - q, -np.inf))
+        peak["position"] = np.abs(q - mid).max(axis=0)
+        ratio["position"] = np.where(both, peak["position"] / half, np.where(one.max(axis=0) > 0, np.inf, 0.0))
     return LimitCheck(rate, len(t), peak, ratio)
 
 

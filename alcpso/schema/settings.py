@@ -51,6 +51,9 @@ class IKSettings:
         Largest tip error allowed along the path, mm.
     max_evaluations : int
         Right-hand sides the integration may spend before giving up.
+    range_gain : float
+        Null-space velocity, rad/s, that pushes a redundant arm back at a joint range's bound (from the
+        range's last 10 %, growing quadratically); 0: off.
     """
 
     damping: float
@@ -65,6 +68,7 @@ class IKSettings:
     task: str = field(default="position", metadata={"choices": IK_TASKS, "said": '"position" or "pose"'})
     tolerance_mm: float = 0.1
     max_evaluations: int = 20000
+    range_gain: float = field(default=1.0, metadata={"sign": "nonnegative"})
 
 
 @dataclass(frozen=True)

@@ -3,6 +3,7 @@ bounds every number of an environment lies within."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 # Every number of an environment (and of the CLI) lies within +-MAX_MAGNITUDE: with h >= MIN_H this keeps
@@ -202,6 +203,9 @@ class Limits:
         Upper bound T_m on the trajectory's duration, s.
     torque_nm : tuple of float or None
         Torque limit of each joint, N m, from the robot's inertias and gravity (None: no torque limit).
+    position_deg : tuple of (float, float) or None
+        Range (lower, upper) of each joint, degrees; ±inf for a side without a bound (a continuous
+        joint). None: no ranges. A URDF arm's ranges are its revolute joints' ``<limit lower upper>``.
     """
 
     velocity_deg_s: tuple[float, ...]
@@ -209,6 +213,14 @@ class Limits:
     jerk_deg_s3: tuple[float, ...]
     total_time_s: float
     torque_nm: tuple[float, ...] | None = None
+    position_deg: tuple[tuple[float, float], ...] | None = None
+
+    @property
+    def bounded_joints(self) -> tuple[int, ...]:
+        """The joints whose range bounds at least one side."""
+        if self.position_deg is None:
+            return ()
+        return tuple(j for j, (lo, hi) in enumerate(self.position_deg) if math.isfinite(lo) or math.isfinite(hi))
 
 
 @dataclass(frozen=True)

@@ -71,6 +71,36 @@ def distinct_best(H: np.ndarray, key: np.ndarray, count: int, distinct: float) -
     return np.array(out, dtype=int)
 
 
+def hull_bound(problem: TimeJerkProblem, h: np.ndarray, within: float = 0.01) -> bool:
+    """Whether a family whose NLP rows are only a sufficient hull (``Family.sparse_exact``: the joint
+    ranges) is within ``within`` of its limit's scale at h, so that the exact SLSQP rows may gain."""
+    g, at = problem.evaluate(h).g[0], 0
+    for family in problem.families:
+        cols = family.columns(problem)
+        m = len(cols.names)
+        if not family.sparse_exact and m and (g[at:at + m] > -within * np.asarray(cols.limits)).any():
+            return True
+        at += m
+    return False
+
+
+def exact_polish(problem: TimeJerkProblem, sqp_settings: SQPSettings, a, seed: int, t0: float) -> Result | None:
+    """SLSQP on the exact rows from the large-scale answer ``a``; its result if strictly feasible and better.
+
+    On the paper's arm with ranges 0.5 deg beyond its plan points (K_T = 0.5) the hull's answer was 0.47 %
+    above dense SLSQP's; polished, the two agree.
+    """
+    with threadpool_limits(limits=1, user_api="blas"):
+        run = run_starts(problem, sqp_settings, a.h[None])[0]
+    e = problem.evaluate(run.x)
+    if not (e.max_violation[0] <= STRICT and e.objective[0] < a.objective):
+        return None
+    return Result.at(problem, run.x, method="recommended", nit=a.iterations + run.nit, nfev=a.iterations + run.nfev,
+                     wall_s=time.perf_counter() - t0, seed=seed,
+                     message=f"recommended: large-scale path, IPOPT {a.status} ({a.iterations} iterations), then "
+                             f"SLSQP on the exact joint-range rows ({run.nit} iterations)")
+
+
 def recommended(problem: TimeJerkProblem, settings: RecommendedSettings, sqp_settings: SQPSettings,
                 seed: int, x0=None, say=None) -> Result:
     """The recommended solver; a pure function of problem, settings and seed.
@@ -114,6 +144,10 @@ def recommended(problem: TimeJerkProblem, settings: RecommendedSettings, sqp_set
         say = reporter(say, __name__)
         if largescale.available():
             a = largescale.run(problem, tol=settings.large_tol, max_iter=settings.large_max_iter, say=say)
+            if a.max_violation <= STRICT and problem.intervals <= DENSE_FALLBACK_MAX and hull_bound(problem, a.h):
+                polished = exact_polish(problem, sqp_settings, a, seed, t0)
+                if polished is not None:
+                    return polished
             if a.max_violation <= STRICT:
                 return Result.at(problem, a.h, method="recommended", nit=a.iterations, nfev=a.iterations,
                                  wall_s=time.perf_counter() - t0, seed=seed,

@@ -23,6 +23,8 @@ from ..base.errors import InputError
 
 _SAME_AGAIN_S = 30.0          # a progress line that repeats the last percentage waits this long
 _PROGRESS_AFTER_S = 2.0       # a run longer than this reports its progress on stderr, every 2 s
+RANGE_BUFFER = 0.1            # the fraction of a joint range, at each end, where the null space pushes back
+RANGE_SLACK_RAD = 1e-9        # rounding of a range's bound
 
 
 class _GiveUp(Exception):
@@ -134,7 +136,7 @@ def bring_to_start(arm, q0: np.ndarray, target: np.ndarray, settings: schema.IKS
                      "away (out of reach, or a singular start)")
 
 
-def solve_ik(arm, q0_deg, path, settings: schema.IKSettings, times, *, progress=None) -> np.ndarray:
+def solve_ik(arm, q0_deg, path, settings: schema.IKSettings, times, *, progress=None, ranges=None) -> np.ndarray:
     """Joint angles (len(times), L) in degrees along the path, from eq. (11) integrated from q0
     (``ik_reader`` up to the last time, read at ``times``).
 
@@ -153,10 +155,31 @@ def solve_ik(arm, q0_deg, path, settings: schema.IKSettings, times, *, progress=
         raise ValueError(f"times must be one-dimensional, got shape {times.shape}")
     if times.size and (not np.all(np.isfinite(times)) or times.min() < 0):
         raise ValueError("times must be finite and >= 0")
-    return ik_reader(arm, q0_deg, path, settings, times, progress=progress)(times)
+    return ik_reader(arm, q0_deg, path, settings, times, progress=progress, ranges=ranges)(times)
 
 
-def ik_reader(arm, q0_deg, path, settings: schema.IKSettings, times, *, progress=None):
+def _range_push(ranges_deg, L: int):
+    """The null-space velocity (rad/s per unit of [ik] range_gain) that keeps a redundant arm inside its
+    joint ranges: zero in the middle, growing quadratically through the last RANGE_BUFFER of each range to
+    one at its bound; or None without a finite range."""
+    if ranges_deg is None:
+        return None
+    r = np.deg2rad(np.asarray(ranges_deg, dtype=float).reshape(L, 2))
+    both = np.isfinite(r).all(axis=1)
+    if not both.any():
+        return None
+    lo, hi = np.where(both, r[:, 0], -np.inf), np.where(both, r[:, 1], np.inf)
+    buffer = np.where(both, RANGE_BUFFER * (hi - lo), 1.0)
+
+    def push(q: np.ndarray) -> np.ndarray:
+        up = np.maximum(q - (hi - buffer), 0.0) / buffer
+        down = np.maximum((lo + buffer) - q, 0.0) / buffer
+        return down * down - up * up
+
+    return push
+
+
+def ik_reader(arm, q0_deg, path, settings: schema.IKSettings, times, *, progress=None, ranges=None):
     """Eq. (11) integrated from q0 up to the last of ``times``, once: a function of times (within
     that span) giving the joints (len(at), L) in degrees, read from the integration's dense output.
     The steps do not depend on the times read, so reading more times (a refinement's new plan
@@ -175,6 +198,12 @@ def ik_reader(arm, q0_deg, path, settings: schema.IKSettings, times, *, progress
     time) and the integration may spend at most ``max_evaluations`` right-hand sides: either failure
     is an InputError saying where on the path. ``progress(fraction)`` is called during long runs
     (default: a line on stderr every 2 s once a run takes longer than 2 s).
+
+    ``ranges`` (L, 2), degrees (lower, upper; +-inf for none): the joint ranges. A redundant arm (more
+    joints than task rows) is kept inside them by a velocity in the null space of its task, zero in the
+    middle of each range and ``[ik] range_gain`` rad/s at its bound (the damped pseudo-inverse J#:
+    q̇ = J#(ẋ + K e) + (I - J# J) z). A joint that leaves its range anyway is an InputError naming the
+    joint, the place on the path and the range.
 
     Parameters
     ----------
@@ -249,7 +278,23 @@ def ik_reader(arm, q0_deg, path, settings: schema.IKSettings, times, *, progress
                     clock["shown"], clock["pct"] = now, round(100 * fraction)
                     progress(fraction)
 
-    if extra is None:
+    push = _range_push(ranges, L) if L > rows and settings.range_gain > 0 else None
+    if push is not None:
+        task_jac, task_err = extra if extra is not None else ((lambda q, Ja: np.empty((0, L))), (lambda q, R: []))
+        zeros = np.zeros(rows - arm.dimension)
+        kr = settings.range_gain
+
+        def rhs(t: float, q: np.ndarray) -> np.ndarray:
+            tick(t)
+            x, R, Jp, Ja = arm.kinematics(q)
+            x_d, v_d = path.target(t)
+            J = np.vstack([Jp, task_jac(q, Ja)])
+            e = np.concatenate([x_d - x, task_err(q, R)])
+            z = kr * push(q)                                               # null-space velocity, rad/s
+            JWv = J * wv_inv
+            y = np.linalg.solve(JWv @ J.T + damp, np.concatenate([v_d, zeros]) + gain * e - J @ z)
+            return JWv.T @ y + z                                           # J#(b - J z) + z
+    elif extra is None:
         def rhs(t: float, q: np.ndarray) -> np.ndarray:
             tick(t)
             x, _, J, _ = arm.kinematics(q)
@@ -272,7 +317,19 @@ def ik_reader(arm, q0_deg, path, settings: schema.IKSettings, times, *, progress
             y = np.linalg.solve(JWv @ J.T + damp, xdot + gain * e)
             return JWv.T @ y                                               # W_v⁻¹ Jᵀ y
 
+    bounds = None if ranges is None else np.deg2rad(np.asarray(ranges, dtype=float).reshape(L, 2))
+    names = getattr(arm, "joint_names", None) or tuple(f"q{j + 1}" for j in range(L))
+
     def check(t: np.ndarray, q: np.ndarray) -> None:
+        if bounds is not None and q.size:
+            over = np.maximum(q - bounds[:, 1], bounds[:, 0] - q)            # (steps, L), > 0 outside
+            k, j = np.unravel_index(int(np.argmax(over)), over.shape)
+            if over[k, j] > RANGE_SLACK_RAD:
+                lo, hi = np.rad2deg(bounds[j])
+                raise InputError(f"the IK drives joint {names[j]!r} to {np.rad2deg(q[k, j]):.4g} deg at "
+                                 f"{_where(path, float(t[k]))}, outside its range [{lo:.4g}, {hi:.4g}] deg "
+                                 f"([limits] position_deg){' even with the null space pushing back' if push else ''}: "
+                                 "the path is out of the arm's ranges from this start_deg")
         err = np.linalg.norm(arm.forward(q) - path.position(t), axis=-1)
         if err.size and err.max() > tol:
             k = int(np.argmax(err))

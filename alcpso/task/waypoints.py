@@ -69,7 +69,7 @@ def path_plan_points(env: schema.Environment, parameters=None) -> tuple[np.ndarr
     else:
         times = parameter_times(path, parameters)
     try:
-        q = solve_ik(arm, env.robot.start_deg, path, env.ik, times).T
+        q = solve_ik(arm, env.robot.start_deg, path, env.ik, times, ranges=env.limits.position_deg).T
     except InputError as e:
         raise InputError(f"{env.source}: {e}") from None
     if parameters is not None:
@@ -95,7 +95,7 @@ def path_reader(env: schema.Environment):
     (values of u, both ends included) giving the plan points (joints, points) in degrees."""
     arm, path = task_of(env)
     try:
-        read = ik_reader(arm, env.robot.start_deg, path, env.ik, [path.duration])
+        read = ik_reader(arm, env.robot.start_deg, path, env.ik, [path.duration], ranges=env.limits.position_deg)
     except InputError as e:
         raise InputError(f"{env.source}: {e}") from None
 

@@ -6,6 +6,11 @@ with its ``has_*_limits`` switch), which ``[robot] joint_limits`` names. With a 
 left out of ``[limits]`` (or given as ``"robot"``) is read from them: joint_limits.yaml where it has
 the limit, else the URDF (velocity and effort only), converted exactly to the key's unit. Torque limits
 stay opt-in (``torque_nm = "robot"``): they need the arm's inertias, which a kinematic URDF lacks.
+
+Joint ranges (``position_deg``, a [lower, upper] pair per joint) come the same way: joint_limits.yaml's
+``min_position`` / ``max_position`` where ``has_position_limits`` is true, else the URDF's revolute
+``<limit lower upper>``; a continuous (or prismatic) joint is unbounded. A task without a URDF arm has
+ranges only where ``[limits]`` gives them.
 """
 
 from __future__ import annotations
@@ -28,7 +33,7 @@ MAX_YAML_JOINTS = 1000
 def read_limits(where: str, t: dict[str, Any], joints: int, robot: Robot | None) -> Limits:
     """The validated section; every message names the file, the section and the key."""
     urdf = robot is not None and robot.model == "urdf"
-    need(where, "limits", t, Limits, optional=("torque_nm",) + (tuple(SOURCES) if urdf else ()))
+    need(where, "limits", t, Limits, optional=("torque_nm", "position_deg") + (tuple(SOURCES) if urdf else ()))
     files: dict[str, Any] = {}
 
     def per_joint(key: str) -> tuple[float, ...]:
@@ -48,12 +53,63 @@ def read_limits(where: str, t: dict[str, Any], joints: int, robot: Robot | None)
             raise InputError(f"{where}: [limits] torque_nm needs a [robot] with inertias (model = \"urdf\"); "
                              f"{what} has none")
         torque = per_joint("torque_nm")
+    position = None
+    if "position_deg" in t and t["position_deg"] != FROM_ROBOT:
+        position = ranges(where, t["position_deg"], joints)
+    elif urdf:
+        position = robot_ranges(where, robot, files)
+    elif "position_deg" in t:
+        raise InputError(f"{where}: [limits] position_deg = \"robot\" needs a [robot] with model = \"urdf\"")
     return Limits(per_joint("velocity_deg_s"), per_joint("acceleration_deg_s2"), per_joint("jerk_deg_s3"),
-                  total_time(where, t["total_time_s"]), torque)
+                  total_time(where, t["total_time_s"]), torque, position)
 
 
-def from_robot(where: str, robot: Robot, key: str, files: dict[str, Any]) -> tuple[float, ...]:
-    """``key`` per chain joint, base first, from joint_limits.yaml or else the URDF, in the key's unit."""
+def ranges(where: str, value: Any, joints: int) -> tuple[tuple[float, float], ...]:
+    """``position_deg``: one [lower, upper] pair per joint, lower < upper (a side may be +-inf)."""
+    label = f"{where}: [limits] position_deg"
+    if not isinstance(value, list) or len(value) != joints or not all(isinstance(v, list) and len(v) == 2
+                                                                       for v in value):
+        raise InputError(f"{label} must be {joints} pairs [lower, upper] in degrees, one per joint, or \"robot\"")
+    out = []
+    for j, pair in enumerate(value):
+        if any(isinstance(x, bool) or not isinstance(x, (int, float)) or math.isnan(x) for x in pair):
+            raise InputError(f"{label}: joint {j + 1} has {pair!r}, not two numbers")
+        lo, hi = (float(x) for x in pair)
+        if not lo < hi:
+            raise InputError(f"{label}: joint {j + 1} has lower = {lo:g} not below upper = {hi:g}")
+        out.append((lo, hi))
+    return tuple(out)
+
+
+def robot_ranges(where: str, robot: Robot, files: dict[str, Any]) -> tuple[tuple[float, float], ...]:
+    """Each chain joint's range in degrees, from joint_limits.yaml or else the URDF (see the module)."""
+    names, joints = _robot_files(where, robot, files)
+    out = []
+    for name in names:
+        entry, joint = files["yaml"].get(name, {}), joints[name]
+        limit = joint.find("limit")
+        if entry.get("has_position_limits") is True and "min_position" in entry and "max_position" in entry:
+            pair = (entry["min_position"], entry["max_position"])
+            said = f"joint_limits.yaml's min/max_position of {name!r}"
+        elif joint.get("type") == "revolute" and limit is not None:
+            pair = (limit.get("lower", "0"), limit.get("upper", "0"))
+            said = f"the URDF's <limit lower upper> of {name!r}"
+        else:
+            out.append((-math.inf, math.inf))
+            continue
+        try:
+            lo, hi = (float(x) * DEG for x in pair if not isinstance(x, bool))
+        except (TypeError, ValueError):
+            lo = hi = math.nan
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise InputError(f"{where}: [limits] position_deg from {said}: {pair[0]!r} to {pair[1]!r} rad is not a "
+                             "range (lower below upper); give position_deg in [limits]")
+        out.append((lo, hi))
+    return tuple(out)
+
+
+def _robot_files(where: str, robot: Robot, files: dict[str, Any]):
+    """The chain's joint names and URDF joints, and joint_limits.yaml's table, each read once."""
     from ...models.urdf import read_urdf, urdf_chain
 
     if "urdf" not in files:
@@ -64,7 +120,12 @@ def from_robot(where: str, robot: Robot, key: str, files: dict[str, Any]) -> tup
             raise InputError(f"{where}: [robot] urdf: {e}") from None
         files["yaml"] = read_joint_limits(f"{where}: [robot] joint_limits", robot.joint_limits) \
             if robot.joint_limits else {}
-    names, joints = files["urdf"]
+    return files["urdf"]
+
+
+def from_robot(where: str, robot: Robot, key: str, files: dict[str, Any]) -> tuple[float, ...]:
+    """``key`` per chain joint, base first, from joint_limits.yaml or else the URDF, in the key's unit."""
+    names, joints = _robot_files(where, robot, files)
     moveit, attribute, factor = SOURCES[key]
     out = []
     for name in names:

@@ -1,6 +1,6 @@
 """The limit families of the time-jerk problem: each family is defined once, here, for every solver path.
 
-A family (velocity, acceleration, jerk, total time, torque, the energy term) is one class that gives,
+A family (velocity, acceleration, jerk, total time, joint position, torque, the energy term) is one class that gives,
 from one place, what each algorithm asks of it, as a constraint kind is one class in toppra's
 ``constraint/`` package:
 
@@ -39,11 +39,13 @@ class Family:
 
     ``part`` names the field of ``Evaluation`` that reports the family's own value (``part_value``);
     ``sampled`` says that its NLP rows hold at samples of each interval (``Nlp.torque_samples``), not
-    everywhere.
+    everywhere; ``sparse_exact`` False that they are a sufficient hull of the exact limit (the joint
+    ranges), so that an answer pressed against them may still gain on the exact rows of ``smooth``.
     """
 
     part: str | None = None
     sampled = False
+    sparse_exact = True          # False: the NLP rows are sufficient only (a hull), the check is exact
 
     def part_value(self, batch: Batch) -> np.ndarray | None:
         return None
@@ -195,6 +197,10 @@ def families(problem) -> list[Family]:
     from .kinematic import Acceleration, Jerk, TotalTime, Velocity
 
     out = [Velocity(), Acceleration(), Jerk(), TotalTime()]
+    if problem.limits.bounded_joints:
+        from .position import Position
+
+        out.append(Position(problem))
     if problem.dynamics is not None:
         from .dynamic import Energy, Torque
 
