@@ -13,7 +13,7 @@ The dense tasks (``problems.DENSE``, hundreds of intervals; dense SLSQP would ta
 with ``--dense`` by IPOPT on the sparse formulation (``alcpso.solvers.largescale``, every limit exact)
 from several starts: the plan-shaped start at 0.6, 0.8 and 0.95 T_m and the uniform start; the best
 point whose exact max violation (``problem.evaluate``) is <= 1e-7 is kept, the other rows are kept.
-A row is replaced only by a lower f.
+A row is replaced only by a lower f, or when the task changed under it (its h no longer evaluates to its f).
 
     .venv/bin/python benchmarks/best_known.py --dense [--only circle_193]
 """
@@ -33,6 +33,7 @@ from common import log
 from threadpoolctl import threadpool_limits
 
 from alcpso.base import outputs, resources
+from alcpso.base.errors import InputError
 from alcpso.solvers.result import STRICT
 from alcpso.solvers.space import FeasibleSampler, uniform_on_simplex
 from alcpso.solvers.sqp import run_starts
@@ -81,6 +82,17 @@ def certify_dense(name: str, k_t: float) -> dict:
             "starts": len(starts), "h": json.dumps([float(f"{v:.12g}") for v in best.h])}
 
 
+def still_holds(name: str, k_t: float, row: dict) -> bool:
+    """Whether an earlier row is still the task's: its h evaluates to its f (a changed task, its alpha or its
+    limits, makes the row void, and a void row is replaced whatever its f)."""
+    p = TimeJerkProblem.from_environment(problems.task(name), k_t=k_t)
+    try:
+        f = float(p.evaluate(np.array(json.loads(row["h"]))[None]).objective[0])
+    except InputError:
+        return False
+    return abs(f - float(row["objective"])) <= 1e-8 * max(1.0, abs(f))
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--starts", type=int, default=48)
@@ -101,7 +113,7 @@ def main(argv=None) -> int:
             dense = name in problems.DENSE
             row = certify_dense(name, k_t) if dense else certify(name, k_t, args.starts, args.seed)
             old = rows.get((name, k_t))
-            if old is None or float(row["objective"]) <= float(old["objective"]):
+            if old is None or not still_holds(name, k_t, old) or float(row["objective"]) <= float(old["objective"]):
                 rows[(name, k_t)] = row
             else:                                  # a best-known is never replaced by a worse one
                 log(f"  kept the earlier f = {old['objective']} (now {row['objective']})")

@@ -158,3 +158,11 @@ def test_a_redundant_arms_ik_stays_inside_a_tight_range(tmp_path, capsys):
     code = cli.main(["solve", "--env", str(_panda(tmp_path, *tight, range_gain=0.0))])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and "joint 'panda_joint1'" in err[0] and "[-5.73, 5.73] deg" in err[0], err
+
+
+def test_a_plan_point_outside_its_range_is_refused_before_any_solve(paper):
+    _, p = paper
+    W = p.waypoints.copy()
+    lim = replace(p.limits, position_deg=((W[0].min() + 1.0, 90.0),) + p.limits.position_deg[1:])
+    with pytest.raises(InputError, match=r"plan point \d+ of joint 1 is .* outside its range"):
+        TimeJerkProblem(W, lim, p.alpha, p.k_t)

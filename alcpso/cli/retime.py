@@ -93,7 +93,7 @@ def task(args):
                      "joint_limits": str(Path(args.joint_limits).resolve())},
            "waypoints": {"source": "table", "joints_deg": deg},
            "limits": {"total_time_s": 1.0},
-           "objective": {"alpha": 100.0, "k_t": [1.0]}}
+           "objective": {"alpha": "auto", "k_t": [1.0]}}
     where = f"alcpso retime --path {args.path}"
     if args.max_time is not None:
         if not (math.isfinite(args.max_time) and args.max_time > 0):

@@ -210,7 +210,7 @@ def summary_markdown(sections: Mapping[str, Any], env: Environment,
         f"- date: {now}",
         f"- package: alcpso {version}; Python {platform.python_version()}, numpy {np.__version__}",
         f"- environment: `{env.source}`",
-        f"- objective: alpha = {env.objective.alpha:g}, K_T in "
+        f"- objective: alpha = {'auto' if env.objective.alpha is None else format(env.objective.alpha, 'g')}, K_T in "
         f"{{{', '.join(f'{k:g}' for k in env.objective.k_t)}}}; limits V = {_same(env.limits.velocity_deg_s)} deg/s, "
         f"A = {_same(env.limits.acceleration_deg_s2)} deg/s², J = {_same(env.limits.jerk_deg_s3)} deg/s³, "
         f"T_m = {env.limits.total_time_s:g} s",

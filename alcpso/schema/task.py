@@ -229,8 +229,10 @@ class Objective:
 
     Attributes
     ----------
-    alpha : float
-        Elastic coefficient α of the sum of squared jerks (s⁵/deg², so that it adds to seconds).
+    alpha : float or None
+        Elastic coefficient α of the sum of squared jerks (s⁵/deg², so that it adds to seconds); None
+        (``"auto"``, or left out): balanced on the task's plan points and limits, so that K_T means the same
+        on every task (``alcpso.task.problem.balanced_alpha``).
     k_t : tuple of float
         Time weightings K_T in [0, 1] to run (K_J = 1 - K_T), each once.
     k_e : float
@@ -238,6 +240,6 @@ class Objective:
         so that it adds to seconds); 0: none. Needs a robot with inertias.
     """
 
-    alpha: float
+    alpha: float | None
     k_t: tuple[float, ...]
     k_e: float = 0.0

@@ -185,7 +185,7 @@ def _progress_callback(nx: int, ng: int, say):
 class Solver:
     """IPOPT on an ``Nlp``, its functions given by numpy callbacks; ``solve(x0)`` -> (x, iterations, status)."""
 
-    def __init__(self, nlp: Nlp, tol: float, max_iter: int, iteration=None):
+    def __init__(self, nlp: Nlp, tol: float, max_iter: int, iteration=None, obj_scale: float = 1.0):
         import casadi as ca
 
         nx, ng = nlp.nx, nlp.ng
@@ -223,6 +223,7 @@ class Solver:
                 "ipopt.acceptable_constr_viol_tol": 1e-10, "ipopt.acceptable_compl_inf_tol": 1e-9,
                 "ipopt.mumps_pivot_order": 6, "ipopt.mumps_mem_percent": 50, "ipopt.nlp_scaling_max_gradient": 1e4,
                 "ipopt.min_refinement_steps": 0, "ipopt.barrier_tol_factor": 30.0,
+                "ipopt.obj_scaling_factor": obj_scale,
                 "grad_f": self.functions[1], "jac_g": self.functions[2], "hess_lag": self.functions[3],
                 # casadi's own derivatives of the callbacks do not exist: no multipliers recomputed after.
                 "no_nlp_grad": True, "calc_lam_x": False, "calc_f": False, "calc_g": False}
@@ -324,7 +325,7 @@ def run(problem: TimeJerkProblem, margin: float = 1e-9, tol: float = 1e-7, max_i
     while True:
         t1 = time.perf_counter()
         nlp = Nlp(problem, margin, samples)
-        solver = Solver(nlp, tol, max_iter, iteration if say is not None else None)
+        solver = Solver(nlp, tol, max_iter, iteration if say is not None else None, objective_scale(nlp, tries[0]))
         t2 = time.perf_counter()
         build += t2 - t1
         state["last"] = t2
@@ -352,6 +353,15 @@ def run(problem: TimeJerkProblem, margin: float = 1e-9, tol: float = 1e-7, max_i
         before, answers = best, []
     h, f, viol, _, status, c, _ = best
     return Answer(h, f, viol, build, solve, iterations, status, c, started)
+
+
+def objective_scale(nlp: Nlp, h0: np.ndarray) -> float:
+    """IPOPT's objective scaling: 1, or 1 / f(start) where f is below 1 there. IPOPT's tolerances are
+    absolute: at K_T = 0 with alpha balanced on a fast arm f is about 1e-6 (ur5_torque), and IPOPT stopped
+    0.14 % above the optimum; scaled, f is order 1 at the start. Tasks whose f starts at 1 or more (the
+    paper's, every one before alpha = "auto") are solved as they were, bit for bit."""
+    f0 = nlp.objective(nlp.x0(h0))
+    return 1.0 / f0 if 0.0 < f0 < 1.0 else 1.0
 
 
 def sampled_peak(problem: TimeJerkProblem, g: np.ndarray) -> float:

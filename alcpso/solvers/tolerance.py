@@ -25,7 +25,7 @@ import numpy as np
 from ..base.errors import InputError
 from ..base.progress import reporter
 from ..task import accuracy, waypoints
-from ..task.problem import TimeJerkProblem
+from ..task.problem import TimeJerkProblem, balanced_alpha
 from ..task.torques import check_static
 
 PLACEMENTS = ("adaptive", "uniform")
@@ -206,10 +206,11 @@ def refine(env, *, k_t: float | None = None, alpha: float | None = None, method:
     u = np.linspace(0.0, total_u, path.plan_points)
     pose = env.ik.task == "pose"
     k_t = env.objective.k_t[0] if k_t is None else k_t
-    alpha = env.objective.alpha if alpha is None else alpha
     warm = (method or "recommended") in ("recommended", "sqp")
     rounds, x0, last_u = [], None, None
     read = waypoints.path_reader(env)                       # one integration, read at more times each round
+    if alpha is None:               # one alpha for every round: "auto" is balanced on the first plan points
+        alpha = env.objective.alpha if env.objective.alpha is not None else balanced_alpha(read(u), env.limits)
     mark = t0                                        # a round's wall time includes what came before it
     while True:
         joints = read(u)

@@ -19,6 +19,7 @@ from ..base.errors import InputError
 from ..base.memory import check_count
 from ..schema import Environment
 from ..task.environment import check_k_t
+from ..task.problem import alpha_of
 
 # A record's keys, in the order of the columns of robustness' frame.
 RECORD = ("method", "k_t", "seed", "objective", "total_time", "jerk_integral", "max_violation", "feasible",
@@ -152,7 +153,7 @@ def grid(tasks: Mapping[str, Environment], methods: Sequence[str], k_ts: Sequenc
                 "runs (tasks x methods x K_T x seeds)")
     jobs = []
     for name, env in tasks.items():
-        a = float(env.objective.alpha if alpha is None else alpha)
+        a = float(alpha_of(env) if alpha is None else alpha)
         these = _seeds_of(env, int(seeds) if count else list(seeds))
         jobs += [Job(str(name), m, k, a, s) for m in methods for k in k_ts for s in these]
     return jobs

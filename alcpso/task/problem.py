@@ -24,6 +24,42 @@ from .environment import check_alpha, check_k_t
 BLOCK_ELEMENTS = 16000
 
 
+def balanced_alpha(waypoints, limits: Limits) -> float:
+    """``alpha = "auto"``: the alpha at which both terms of f are equal, N T_r = alpha J(T_r), at a reference
+    T_r near the least time: the intervals shaped like the plan (each as long as its slowest joint's step
+    |dq_j| / V_j, plus a floor; the shape of ``solvers.largescale.start_h``) or all equal, whichever meets
+    the velocity, acceleration and jerk limits sooner when scaled (for a fixed shape v, a, jerk and the jerk
+    integral go exactly as T^-1, T^-2, T^-3 and T^-5). Along that scaling f is N T_r (K_T c + K_J c^-5)
+    for T = c T_r, least at c = (5 K_J / K_T)^(1/6): K_T = 0.5 near 1.3 T_r, 0.2 near 1.6 T_r, in any
+    units. Balanced at T_m instead (as the suite's random tasks once were), K_T = 0.5 already wants
+    1.31 T_m: every K_T below about 0.83 ended at T_m.
+    """
+    W = np.asarray(waypoints, dtype=float)
+    n = W.shape[1] + 1
+    V = np.asarray(limits.velocity_deg_s, float)[:, None]
+    step = (np.abs(np.diff(W, axis=1)) / V).max(axis=0)
+    plan = np.concatenate([[step[0] / 2, step[0] / 2], step[1:-1], [step[-1] / 2, step[-1] / 2]])
+    plan = plan + 0.1 * plan.mean() + 1e-12
+    H = np.stack([np.full(n, 1.0 / n), plan / plan.sum()])                  # two shapes, 1 s in all
+    peak_v, peak_a, peak_j, jerk = spline.solve(H, W).extrema()
+    T = np.maximum.reduce([(peak_v / np.asarray(limits.velocity_deg_s)).max(axis=1),
+                           np.sqrt((peak_a / np.asarray(limits.acceleration_deg_s2)).max(axis=1)),
+                           np.cbrt((peak_j / np.asarray(limits.jerk_deg_s3)).max(axis=1))])
+    k = int(np.argmin(T))
+    if not (jerk[k] > 0 and T[k] > 0):         # a task that does not move: the jerk term is zero anyway
+        return 1.0
+    return float(min(W.shape[0] * T[k] ** 6 / jerk[k], MAX_MAGNITUDE))
+
+
+def alpha_of(env: Environment) -> float:
+    """The environment's alpha: [objective] alpha, or balanced on its own plan points (``"auto"``)."""
+    if env.objective.alpha is not None:
+        return env.objective.alpha
+    from .waypoints import plan_points
+
+    return balanced_alpha(plan_points(env), env.limits)
+
+
 @dataclass(frozen=True)
 class Evaluation:
     """Objective, constraints and the objective's two parts for a batch of P interval vectors."""
@@ -84,6 +120,16 @@ class TimeJerkProblem:
             raise InputError("torque_nm and k_e need the robot's dynamics (a URDF arm with inertias)")
         if torque is not None and len(torque) != w.shape[0]:
             raise InputError(f"torque_nm has {len(torque)} values, waypoints have {w.shape[0]} joints")
+        if self.limits.position_deg is not None:
+            ranges = np.asarray(self.limits.position_deg, float)
+            if ranges.shape != (w.shape[0], 2):
+                raise InputError(f"position_deg has {len(self.limits.position_deg)} ranges, waypoints have "
+                                 f"{w.shape[0]} joints")
+            over = np.maximum(w - ranges[:, 1:], ranges[:, :1] - w)
+            j, k = np.unravel_index(int(np.argmax(over)), over.shape)
+            if over[j, k] > 0:      # no timing can help: the spline passes through every plan point
+                raise InputError(f"plan point {k + 1} of joint {j + 1} is {w[j, k]:.6g} deg, outside its range "
+                                 f"[{ranges[j, 0]:.6g}, {ranges[j, 1]:.6g}] deg ([limits] position_deg)")
         object.__setattr__(self, "families", tuple(limits.families(self)))
 
     @property
@@ -106,9 +152,10 @@ class TimeJerkProblem:
             from ..models.dynamics import from_environment as dynamics_of
 
             dyn = dynamics_of(env.robot)
-        return cls(plan_points(env) if waypoints is None else waypoints, env.limits,
-                   env.objective.alpha if alpha is None else alpha, env.objective.k_t[0] if k_t is None else k_t,
-                   dyn, env.objective.k_e)
+        W = plan_points(env) if waypoints is None else waypoints
+        if alpha is None:
+            alpha = env.objective.alpha if env.objective.alpha is not None else balanced_alpha(W, env.limits)
+        return cls(W, env.limits, alpha, env.objective.k_t[0] if k_t is None else k_t, dyn, env.objective.k_e)
 
     @property
     def joints(self) -> int:

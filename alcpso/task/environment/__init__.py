@@ -328,9 +328,13 @@ def _waypoints(where: str, t: dict[str, Any]) -> Waypoints:
     return Waypoints("table", tuple(out))
 
 
+AUTO = "auto"           # [objective] alpha: balanced on the task (``problem.balanced_alpha``)
+
+
 def _objective(where: str, t: dict[str, Any]) -> Objective:
-    need(where, "objective", t, Objective, optional=("k_e",))
-    alpha = number(where, "objective", "alpha", t["alpha"], nonnegative=True)
+    need(where, "objective", t, Objective, optional=("k_e", "alpha"))
+    alpha = t.get("alpha", AUTO)
+    alpha = None if alpha == AUTO else number(where, "objective", "alpha", alpha, nonnegative=True)
     k_e = number(where, "objective", "k_e", t["k_e"], nonnegative=True) if "k_e" in t else 0.0
     k_t = t["k_t"] if isinstance(t["k_t"], list) else [t["k_t"]]
     values = vector(where, "objective", "k_t", k_t, nonnegative=True)
