@@ -11,7 +11,7 @@ $(BIN)/python:
 	$(BIN)/python -m pip install --quiet --upgrade pip
 
 $(STAMP): $(BIN)/python pyproject.toml
-	$(BIN)/python -m pip install --quiet -e ".[test,bench,peers,dense,robots,controller,pareto,sim]"
+	$(BIN)/python -m pip install --quiet -e ".[test,bench,peers,dense,robots,controller,pareto,sim,ros]"
 	$(BIN)/python -m ipykernel install --sys-prefix --name python3 --display-name "Python 3 (alcpso)" >/dev/null
 	touch $(STAMP)
 

@@ -93,6 +93,31 @@ def test_a_controller_playing_the_file_plays_the_plan(ur5):
     np.testing.assert_allclose(efforts, expected, rtol=1e-12, atol=1e-9)
 
 
+def test_the_ros2_bag_holds_the_same_message_on_the_controllers_topic(ur5, tmp_path):
+    """--trajectory-out OUT.mcap: one CDR message with its full definition (what ros2 bag play and Foxglove
+    read), equal to the YAML's message field by field, bit for bit."""
+    pytest.importorskip("mcap_ros2")
+    from mcap.reader import make_reader
+
+    from alcpso.ros import bag
+
+    env, path, out = ur5
+    task = resources.data("problems", "ur5_torque.toml")
+    with contextlib.redirect_stdout(io.StringIO()):
+        assert cli.main(["solve", "--env", str(task), "--trajectory-out", str(tmp_path / "plan.mcap")]) == 0
+    msg = bag.read(tmp_path / "plan.mcap")
+    assert msg.pop("topic") == "/joint_trajectory_controller/joint_trajectory"
+    assert msg == yaml.safe_load(path.read_text().split("\n---\n")[0])
+    with open(tmp_path / "plan.mcap", "rb") as f:
+        reader = make_reader(f)
+        header, summary = reader.get_header(), reader.get_summary()
+    assert header.profile == "ros2"
+    (schema,) = summary.schemas.values()
+    (channel,) = summary.channels.values()
+    assert (schema.name, schema.encoding, channel.message_encoding) == ("trajectory_msgs/msg/JointTrajectory",
+                                                                       "ros2msg", "cdr")
+
+
 def test_every_number_reads_back_as_the_same_double(ur5):
     """YAML 1.1 reads 1e-05 as text: every float keeps a point before its exponent, and repr's digits."""
     _, path, _ = ur5
@@ -106,7 +131,7 @@ def test_every_number_reads_back_as_the_same_double(ur5):
 
 
 @pytest.mark.parametrize("argv, needle", [
-    (["--trajectory-out", "plan.txt"], "give a name ending in .yaml"),
+    (["--trajectory-out", "plan.txt"], "give a name ending in .yaml or .mcap"),
     (["--trajectory-out", "-", "--json"], "only one of --json, --csv -, --rrd -, --trajectory-out -"),
     (["--trajectory-out", "x.yaml", "--csv", "x.yaml"], "--csv and --trajectory-out name the same file"),
 ])

@@ -40,7 +40,8 @@ def add_parser(sub) -> None:
     p.add_argument("--json", action="store_true", help="print JSON instead of a summary")
     p.add_argument("--csv", metavar="OUT", help="write the sampled trajectory ('-': standard output)")
     p.add_argument("--rrd", metavar="OUT", help="write a rerun recording of the trajectory and the arm")
-    p.add_argument("--trajectory-out", metavar="OUT.yaml", help="write the timed path as a JointTrajectory")
+    p.add_argument("--trajectory-out", metavar="OUT.yaml|OUT.mcap",
+                   help="write the timed path as a JointTrajectory (YAML, or a ROS 2 bag for ros2 bag play)")
     p.add_argument("--rate", type=plain_float, metavar="HZ", help="sampling rate of --csv and --rrd (default 100 Hz)")
     add_objective(p)
     p.set_defaults(func=run, env=None, deviation_mm=None)

@@ -37,9 +37,10 @@ def add_parser(sub) -> None:
                    "('-': standard output)")
     p.add_argument("--rrd", metavar="OUT", help="write a rerun recording of the trajectory and the arm "
                    "(open it with: rerun OUT)")
-    p.add_argument("--trajectory-out", metavar="OUT.yaml",
-                   help="write the plan as a ROS 2 trajectory_msgs/JointTrajectory (YAML, as ros2 topic echo "
-                   "prints it; SI units; a point at every knot, exact under quintic interpolation)")
+    p.add_argument("--trajectory-out", metavar="OUT.yaml|OUT.mcap",
+                   help="write the plan as a ROS 2 trajectory_msgs/JointTrajectory: YAML as ros2 topic echo prints "
+                   "it, or a ROS 2 bag (.mcap) for ros2 bag play; SI units; a point at every knot, exact under "
+                   "quintic interpolation")
     p.add_argument("--rate", type=plain_float, metavar="HZ", help="sampling rate of --csv and --rrd (default 100 Hz)")
     p.add_argument("--deviation-mm", type=plain_float, metavar="D",
                    help="add plan points until the tool stays within D mm of the path (overrides [path] "
@@ -142,12 +143,19 @@ def run(args, env=None) -> int:
         for b, tb in named[i + 1:]:
             if ta == tb:
                 raise InputError(f"{a} and {b} name the same file")
+    bag_out = args.trajectory_out is not None and args.trajectory_out.lower().endswith(".mcap")
     if args.trajectory_out not in (None, STDOUT):
         from ..ros.joint_trajectory import SUFFIXES
 
-        if not args.trajectory_out.lower().endswith(SUFFIXES):
-            raise InputError(f"--trajectory-out {args.trajectory_out}: a JointTrajectory is written as YAML; "
-                             "give a name ending in .yaml")
+        if not (bag_out or args.trajectory_out.lower().endswith(SUFFIXES)):
+            raise InputError(f"--trajectory-out {args.trajectory_out}: a JointTrajectory is written as YAML or as "
+                             "a ROS 2 bag; give a name ending in .yaml or .mcap")
+        if bag_out:
+            from ..ros import bag
+
+            if not bag.available():      # before the solve, not after it
+                raise InputError('--trajectory-out .mcap needs the extra "ros": pip install "alcpso[ros]" '
+                                 "(mcap-ros2-support); a .yaml needs nothing")
     if outputs:
         check_samples(prob, rate)
     report = sys.stderr if STDOUT in (args.csv, args.rrd, args.trajectory_out) else sys.stdout
@@ -173,9 +181,10 @@ def run(args, env=None) -> int:
 
         record_result(outputs["--rrd"], prob, result, env, rate_hz=rate)     # names --rrd
     if args.trajectory_out is not None:
-        from ..ros import joint_trajectory
+        from ..ros import bag, joint_trajectory
 
-        joint_trajectory.write(outputs["--trajectory-out"], prob.trajectory(result.h), joint_names(env, prob), dyn)
+        writer = bag.write if bag_out else joint_trajectory.write
+        writer(outputs["--trajectory-out"], prob.trajectory(result.h), joint_names(env, prob), dyn)
     ranges = range_verdict(prob, result, joint_names(env, prob))          # the joint ranges, as held exactly
     deviation = orientation = None
     if refined is not None:
@@ -234,8 +243,8 @@ def run(args, env=None) -> int:
                   f"{csv_check.worst} at {csv_check.worst_ratio:.6f} of its limit", file=report)
         if args.trajectory_out is not None:
             print(f"trajectory_msgs/JointTrajectory {args.trajectory_out}: a point at each of the "
-                  f"{prob.intervals + 1} knots, SI units" + (", efforts in N m" if dyn is not None else ""),
-                  file=report)
+                  f"{prob.intervals + 1} knots, SI units" + (", efforts in N m" if dyn is not None else "")
+                  + (f"; a ROS 2 bag, topic {bag.TOPIC}" if bag_out else ""), file=report)
     if refined is not None and not refined.met:
         goal = " and ".join(f"{k} = {v:g}" for k, v in (("deviation_mm", env.path.deviation_mm),
                             ("orientation_deviation_deg", env.path.orientation_deviation_deg)) if v is not None)
