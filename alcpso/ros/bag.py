@@ -29,6 +29,7 @@ DEFINITION = "\n".join([
 
 
 def available() -> bool:
+    """Whether mcap-ros2-support (the extra ``ros``) can be imported."""
     import importlib.util
 
     return importlib.util.find_spec("mcap_ros2") is not None
