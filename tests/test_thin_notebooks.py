@@ -164,3 +164,33 @@ def test_tracking_table_and_figure(ur5):
     np.testing.assert_allclose(table["max |error| (deg)"], np.abs(run.actual - run.desired).max(axis=0), rtol=1e-12)
     np.testing.assert_array_equal(table["max |mj_inverse - RNEA| (N m)"], gap)
     assert is_figure(dynamics.tracking_figure(run))
+
+
+# ---------------------------------------------------------------------------------------------
+# 15_robot
+
+
+def test_robot_tables_and_figures_follow_from_their_plans():
+    pytest.importorskip("pinocchio")
+    from alcpso import load
+    from alcpso.report import robot
+
+    env, why = robot.robot_task(load(), "ur5_polyline")
+    assert env.robot.model == "urdf" and "not a URDF arm" in why
+    assert robot.robot_task(env, None) == (env, None)
+    names = [f"j{k}" for k in range(6)]
+    limits = robot.limits_table(env, names)
+    assert np.allclose(limits["V (rad/s)"], np.deg2rad(env.limits.velocity_deg_s))
+    runs = {}
+    for k in (1.0, 0.0):
+        p = TimeJerkProblem.from_environment(env, k_t=k)
+        runs[k] = (p, solve(p, "sqp", env, seed=1))
+    table = robot.sweep_table(runs, names, rate_hz=200.0)
+    p, r = runs[1.0]
+    assert table.at["1", "total time (s)"] == r.total_time and table.at["0", "total time (s)"] > r.total_time
+    _, s = p.trajectory(r.h).sample(200.0)
+    lo, hi = np.asarray(env.limits.position_deg).T
+    assert table.at["1", "least range margin (deg)"] == pytest.approx(np.minimum(hi - s["position"],
+                                                                                 s["position"] - lo).min())
+    assert is_figure(robot.sweep_figure(table))
+    assert is_figure(robot.ranges_figure({"plan": p.trajectory(r.h)}, env, names, samples=50))

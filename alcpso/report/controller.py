@@ -111,6 +111,8 @@ def comparison_table(trajectories: Mapping[str, object], env: Environment, rate_
                "stops at plan points": STOPS.get(label, False)}
         for kind in KINDS:
             row[f"max {SHORT[kind]}/limit"] = float(check.ratio[kind].max())
+        if "position" in check.ratio:            # |q - middle| over half the range: above 1 leaves it
+            row["max |q - mid|/half range"] = float(check.ratio["position"].max())
         for j, value in enumerate(check.peak["jerk"]):
             row[f"peak jerk q{j + 1} (deg/s^3)"] = float(value)
         row["worst"] = check.worst

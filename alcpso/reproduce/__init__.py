@@ -49,7 +49,8 @@ NOTEBOOK_DIR = resources.notebooks()
 # 07 runs before 06: it reads the best-known optimum from the runs of 03-05, and 06 summarises it.
 NOTEBOOKS = ("01_inverse_kinematics", "02_initial_trajectory", "03_alcpso", "04_interior_penalty", "05_sqp",
              "07_robustness", "06_summary", "08_benchmark_suite",
-             "09_path_accuracy", "10_controller", "11_pareto", "12_dynamics", "13_tolerance", "14_scaling")
+             "09_path_accuracy", "10_controller", "11_pareto", "12_dynamics", "13_tolerance", "14_scaling",
+             "15_robot")
 KERNEL = "python3"
 CELL_TIMEOUT_S = 900          # a cell that runs longer than this fails the run instead of hanging it
 FAILED_ASIDE = ".failed"       # in a staging folder: the files of the notebooks that failed
