@@ -18,7 +18,7 @@ def robot_task(env: Environment, fallback: str | None = "panda_rectangle"):
     --------
     >>> import alcpso
     >>> task, why = robot_task(alcpso.load(), "ur5_polyline")     # the paper's planar arm has no URDF
-    >>> task.robot.model, why.split(": ")[1]
+    >>> task.robot.model, why.split(": ")[1].split(" (")[0]
     ('urdf', 'not a URDF arm')
     """
     if env.robot is not None and env.robot.model == "urdf":
