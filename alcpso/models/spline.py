@@ -1,8 +1,9 @@
 """Cubic spline with two virtual knots, solved for a whole batch of interval vectors at once.
 
 Per joint the spline passes through K plan points at knots 0, 2, 3, ..., n-2, n (n = K + 1
-intervals); knots 1 and n-1 are virtual: their positions are unknowns fixed by zero velocity and
-zero acceleration at both ends (refs [10, 11, 14] of the paper). Eliminating the virtual positions
+intervals); knots 1 and n-1 are virtual: their positions are unknowns fixed by the velocity and the
+acceleration at both ends, zero at rest (refs [10, 11, 14] of the paper), or the ``Ends`` given (a plan
+that starts from a moving robot). Eliminating the virtual positions
 leaves a tridiagonal system in the interior knot accelerations M_1..M_{n-1}, the same matrix for
 every joint; it is solved by the Thomas algorithm vectorised over the batch, looping only over the
 n - 1 rows. Units are whatever the plan points and h carry (degrees and seconds here).
@@ -18,6 +19,40 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+
+@dataclass(frozen=True)
+class Ends:
+    """The velocity and acceleration of every joint at the start and at the end, (N,) each (zero: at rest)."""
+
+    v0: np.ndarray
+    a0: np.ndarray
+    v1: np.ndarray
+    a1: np.ndarray
+
+    @classmethod
+    def of(cls, v0=0.0, a0=0.0, v1=0.0, a1=0.0, joints: int = 1) -> Ends:
+        return cls(*(np.broadcast_to(np.asarray(x, dtype=float), (joints,)).copy() for x in (v0, a0, v1, a1)))
+
+    @property
+    def at_rest(self) -> bool:
+        return not any(np.any(x) for x in (self.v0, self.a0, self.v1, self.a1))
+
+
+def _ends(ends: Ends | None) -> Ends | None:
+    """None for ends at rest: the arithmetic of a rest-to-rest spline stays what it was, bit for bit."""
+    return None if ends is None or ends.at_rest else ends
+
+
+def _virtual_base(qb: np.ndarray, ends: Ends | None, h0, hl) -> np.ndarray:
+    """The virtual knots' parts that do not depend on M: q_1 = q_0 + h_0 v_0 + h_0^2 a_0 / 3 (+ h_0^2 M_1 / 6)
+    and q_{n-1} = q_n - h_l v_1 + h_l^2 a_1 / 3 (+ h_l^2 M_{n-1} / 6); (n + 1, N, P)."""
+    n = qb.shape[0] - 1
+    q = np.repeat(qb[:, :, None], np.size(h0), axis=2)
+    if ends is not None:
+        q[1] += ends.v0[:, None] * h0 + ends.a0[:, None] * (h0 * h0 / 3.0)
+        q[n - 1] += -ends.v1[:, None] * hl + ends.a1[:, None] * (hl * hl / 3.0)
+    return q
 
 
 @dataclass(frozen=True)
@@ -56,8 +91,9 @@ class Knots:
     def extrema(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """max|v|, max|a|, max|jerk| per joint, each (P, N), and the jerk integral (P,), in one pass.
 
-        The velocity is continuous and zero at both ends, so its values at the knots are the left-end
-        values v0 of the intervals. Inside an interval it peaks where the acceleration crosses zero,
+        The velocity is continuous, so its values at the knots are the left-end values v0 of the intervals
+        and the end velocity, which is given (zero at rest; ``problem.check_ends`` keeps it within its
+        limit). Inside an interval it peaks where the acceleration crosses zero,
         at s* = h M_i / (M_i - M_{i+1}); s* is clamped into [0, h] rather than masked (a random mask
         costs numpy a branch per element, several times the arithmetic), so an interval without a
         crossing gives back an end value, and M_i = M_{i+1} (s* NaN or infinite) gives an end too.
@@ -109,11 +145,13 @@ class Knots:
         return c.transpose(3, 0, 1, 2)
 
 
-def solve(H: np.ndarray, waypoints: np.ndarray) -> Knots:
+def solve(H: np.ndarray, waypoints: np.ndarray, ends: Ends | None = None) -> Knots:
     """Solve the virtual-knot spline for every row of H.
 
-    H: (P, n) positive interval durations; waypoints: (N, K) plan points, K = n - 1 >= 2.
+    H: (P, n) positive interval durations; waypoints: (N, K) plan points, K = n - 1 >= 2; ends: the start
+    and end states (default: at rest).
     """
+    ends = _ends(ends)
     H = np.asarray(H, dtype=float)
     W = np.asarray(waypoints, dtype=float)
     P, n = H.shape
@@ -130,9 +168,16 @@ def solve(H: np.ndarray, waypoints: np.ndarray) -> Knots:
     qb = np.empty((n + 1, N))
     qb[0], qb[1], qb[n - 1], qb[n] = W[:, 0], W[:, 0], W[:, -1], W[:, -1]
     qb[2:n - 1] = W[:, 1:-1].T
-    slope = np.diff(qb, axis=0)[:, :, None] * inv_h[:, None, :]       # (n, N, P)
+    if ends is None:
+        slope = np.diff(qb, axis=0)[:, :, None] * inv_h[:, None, :]       # (n, N, P)
+    else:
+        qv = _virtual_base(qb, ends, h0, hl)
+        slope = np.diff(qv, axis=0) * inv_h[:, None, :]
     rhs = slope[1:] - slope[:-1]                                       # (m, N, P)
     rhs *= 6.0
+    if ends is not None:                         # h_0 M_0 and h_l M_n of the first and last rows, known
+        rhs[0] -= ends.a0[:, None] * h0
+        rhs[-1] -= ends.a1[:, None] * hl
 
     sub = Ht[:-1].copy()                        # coefficient of M_{k-1} in row k (sub[0] unused)
     diag = 2.0 * (Ht[:-1] + Ht[1:])
@@ -156,18 +201,24 @@ def solve(H: np.ndarray, waypoints: np.ndarray) -> Knots:
         rhs[r] *= inv
     Mk = np.empty((n + 1, N, P))
     Mk[0] = Mk[n] = 0.0
+    if ends is not None:
+        Mk[0], Mk[n] = ends.a0[:, None], ends.a1[:, None]
     Mk[m] = rhs[m - 1]
     for r in range(m - 2, -1, -1):
         np.subtract(rhs[r], cp[r] * Mk[r + 2], out=Mk[r + 1])
 
-    qk = np.empty((n + 1, N, P))
-    qk[:] = qb[:, :, None]
+    if ends is None:
+        qk = np.empty((n + 1, N, P))
+        qk[:] = qb[:, :, None]
+    else:
+        qk = qv
     qk[1] += Mk[1] * (h0 * h0 * (1.0 / 6.0))
     qk[n - 1] += Mk[n - 1] * (hl * hl * (1.0 / 6.0))
     return Knots(h=H, qk=qk, Mk=Mk)
 
 
-def tangent(H: np.ndarray, waypoints: np.ndarray, dH: np.ndarray | None = None) -> tuple[Knots, np.ndarray, np.ndarray]:
+def tangent(H: np.ndarray, waypoints: np.ndarray, dH: np.ndarray | None = None,
+            ends: Ends | None = None) -> tuple[Knots, np.ndarray, np.ndarray]:
     """The spline of every row of H and its derivatives along directions dH, exactly.
 
     The interior accelerations solve A(h) M = b(h); differentiating gives A dM = db - dA M, so every
@@ -201,9 +252,10 @@ def tangent(H: np.ndarray, waypoints: np.ndarray, dH: np.ndarray | None = None) 
     >>> bool(np.allclose(dM[0], fd, atol=1e-6))
     True
     """
+    ends = _ends(ends)
     H = np.asarray(H, dtype=float)
     single = H.shape[0] == 1
-    knots = solve_single(H, waypoints) if single else solve(H, waypoints)
+    knots = solve_single(H, waypoints, ends) if single else solve(H, waypoints, ends)
     W = np.asarray(waypoints, dtype=float)
     P, n = H.shape
     N = W.shape[0]
@@ -243,8 +295,20 @@ def tangent(H: np.ndarray, waypoints: np.ndarray, dH: np.ndarray | None = None) 
     qb[0], qb[1], qb[n - 1], qb[n] = W[:, 0], W[:, 0], W[:, -1], W[:, -1]
     qb[2:n - 1] = W[:, 1:-1].T
     slope = np.diff(qb, axis=0)[:, :, None] / Ht[:, None, :]              # (n, N, P)
+    if ends is not None:
+        slope = np.diff(_virtual_base(qb, ends, h0, hl), axis=0) / Ht[:, None, :]
     dslope = -slope[None] * (dHt / Ht[None])[:, :, None, :]                # (D, n, N, P)
+    if ends is not None:    # the virtual knots' base moves with h_0 and h_l: dq_1 = (v_0 + 2 h_0 a_0 / 3) dh_0
+        dq1 = (ends.v0[:, None] + ends.a0[:, None] * (2.0 * h0 / 3.0))[None] * d0[:, None, :]     # (D, N, P)
+        dql = (-ends.v1[:, None] + ends.a1[:, None] * (2.0 * hl / 3.0))[None] * dl[:, None, :]
+        dslope[:, 0] += dq1 / h0
+        dslope[:, 1] -= dq1 / h1
+        dslope[:, n - 2] += dql / hm
+        dslope[:, n - 1] -= dql / hl
     R = 6.0 * (dslope[:, 1:] - dslope[:, :-1])                             # (D, m, N, P)
+    if ends is not None:
+        R[:, 0] -= ends.a0[None, :, None] * d0[:, None, :]
+        R[:, -1] -= ends.a1[None, :, None] * dl[:, None, :]
     Mi = knots.Mk                                                          # (n + 1, N, P)
     R -= ddiag[:, :, None, :] * Mi[None, 1:n]
     R[:, 1:] -= dsub[:, 1:, None, :] * Mi[None, 1:n - 1]
@@ -257,7 +321,7 @@ def tangent(H: np.ndarray, waypoints: np.ndarray, dH: np.ndarray | None = None) 
         rhs = R[..., 0].transpose(1, 0, 2).reshape(m, D * N)
         x = dgtsv(sub[1:, 0], diag[:, 0], sup[:-1, 0], rhs)[3]
         dMk[:, 1:n, :, 0] = x.reshape(m, D, N).transpose(1, 0, 2)
-        return knots, _virtual_tangent(knots, dMk, h0, hl, d0, dl), dMk
+        return knots, _virtual_tangent(knots, dMk, h0, hl, d0, dl, ends), dMk
 
     # Thomas algorithm on the same matrix, every direction and joint a right-hand side.
     cp = np.empty((m, P))
@@ -274,20 +338,24 @@ def tangent(H: np.ndarray, waypoints: np.ndarray, dH: np.ndarray | None = None) 
     dMk[:, m] = R[:, m - 1]
     for r in range(m - 2, -1, -1):
         dMk[:, r + 1] = R[:, r] - cp[r] * dMk[:, r + 2]
-    return knots, _virtual_tangent(knots, dMk, h0, hl, d0, dl), dMk
+    return knots, _virtual_tangent(knots, dMk, h0, hl, d0, dl, ends), dMk
 
 
-def _virtual_tangent(knots: Knots, dMk, h0, hl, d0, dl) -> np.ndarray:
-    """d qk: only the virtual knots move, q_1 = q_0 + M_1 h_0^2 / 6 and q_{n-1} = q_n + M_{n-1} h_{n-1}^2 / 6."""
+def _virtual_tangent(knots: Knots, dMk, h0, hl, d0, dl, ends: Ends | None = None) -> np.ndarray:
+    """d qk: only the virtual knots move, q_1 = q_0 + M_1 h_0^2 / 6 and q_{n-1} = q_n + M_{n-1} h_{n-1}^2 / 6
+    (plus the ends' terms of ``_virtual_base``)."""
     n = dMk.shape[1] - 1
     Mi = knots.Mk
     dqk = np.zeros_like(dMk)
     dqk[:, 1] = dMk[:, 1] * (h0 * h0 / 6.0) + Mi[1][None] * (h0 * d0 / 3.0)[:, None, :]
     dqk[:, n - 1] = dMk[:, n - 1] * (hl * hl / 6.0) + Mi[n - 1][None] * (hl * dl / 3.0)[:, None, :]
+    if ends is not None:
+        dqk[:, 1] += (ends.v0[:, None] + ends.a0[:, None] * (2.0 * h0 / 3.0))[None] * d0[:, None, :]
+        dqk[:, n - 1] += (-ends.v1[:, None] + ends.a1[:, None] * (2.0 * hl / 3.0))[None] * dl[:, None, :]
     return dqk
 
 
-def solve_single(H: np.ndarray, waypoints: np.ndarray) -> Knots:
+def solve_single(H: np.ndarray, waypoints: np.ndarray, ends: Ends | None = None) -> Knots:
     """``solve`` for one interval vector (H of shape (1, n)) by one LAPACK call (dgtsv).
 
     SLSQP evaluates one h at a time, where the Thomas loop's per-row numpy overhead is most of the
@@ -296,6 +364,7 @@ def solve_single(H: np.ndarray, waypoints: np.ndarray) -> Knots:
     """
     from scipy.linalg.lapack import dgtsv
 
+    ends = _ends(ends)
     H = np.asarray(H, dtype=float)
     W = np.asarray(waypoints, dtype=float)
     if H.ndim != 2 or H.shape[0] != 1:
@@ -309,8 +378,13 @@ def solve_single(H: np.ndarray, waypoints: np.ndarray) -> Knots:
     qb = np.empty((n + 1, N))
     qb[0], qb[1], qb[n - 1], qb[n] = W[:, 0], W[:, 0], W[:, -1], W[:, -1]
     qb[2:n - 1] = W[:, 1:-1].T
+    if ends is not None:
+        qb = _virtual_base(qb, ends, h[:1], h[-1:])[:, :, 0]
     slope = np.diff(qb, axis=0) / h[:, None]                          # (n, N)
     rhs = 6.0 * (slope[1:] - slope[:-1])                               # (m, N)
+    if ends is not None:
+        rhs[0] -= ends.a0 * h[0]
+        rhs[-1] -= ends.a1 * h[-1]
     g0, gl = h[0] * h[0] / h[1], h[-1] * h[-1] / h[-2]
     lower = h[1:m].copy()                                              # row r + 1's coefficient of M_r
     upper = h[1:m].copy()                                              # row r's coefficient of M_{r+2}
@@ -323,6 +397,8 @@ def solve_single(H: np.ndarray, waypoints: np.ndarray) -> Knots:
     M = dgtsv(lower, diag, upper, rhs)[3]                              # (m, N)
     Mk = np.zeros((n + 1, N, 1))
     Mk[1:n, :, 0] = M
+    if ends is not None:
+        Mk[0, :, 0], Mk[n, :, 0] = ends.a0, ends.a1
     qk = np.repeat(qb[:, :, None], 1, axis=2).copy()
     qk[1, :, 0] += M[0] * (h[0] * h[0] / 6.0)
     qk[n - 1, :, 0] += M[-1] * (h[-1] * h[-1] / 6.0)

@@ -181,10 +181,24 @@ class Waypoints:
         ``"table"`` (joints_deg as given) or ``"ik"`` (integrated from [robot], [path] and [ik]).
     joints_deg : tuple of tuple of float or None
         Joint angles at the plan points, degrees, shape (joints, plan points); None when source = "ik".
+    start_velocity_deg_s, start_acceleration_deg_s2, end_velocity_deg_s, end_acceleration_deg_s2 : tuple or None
+        The state of every joint where the trajectory starts and ends (None: at rest), so that a plan can
+        start from a moving robot or hand over to another at speed.
     """
 
     source: str
     joints_deg: tuple[tuple[float, ...], ...] | None
+    start_velocity_deg_s: tuple[float, ...] | None = None
+    start_acceleration_deg_s2: tuple[float, ...] | None = None
+    end_velocity_deg_s: tuple[float, ...] | None = None
+    end_acceleration_deg_s2: tuple[float, ...] | None = None
+
+    @property
+    def ends(self) -> tuple | None:
+        """(v0, a0, v1, a1), each a tuple or None, or None when every end is at rest."""
+        out = (self.start_velocity_deg_s, self.start_acceleration_deg_s2, self.end_velocity_deg_s,
+               self.end_acceleration_deg_s2)
+        return None if all(x is None for x in out) else out
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,7 @@
 """The sparse NLP of the large-scale path: the spline as variables and rows, every limit from its family.
 
-Variables: the n durations h; per joint the knot velocities v and accelerations M (zero at both ends) and
+Variables: the n durations h; per joint the knot velocities v and accelerations M (fixed at both ends: zero
+at rest, else the problem's start and end states) and
 the two virtual knot positions; then whatever each limit family adds (``alcpso.task.limits``: the velocity's
 angles, the total time's running sums). Rows, per interval and joint, the spline itself:
 q_{i+1} - q_i - h v_i - h^2 (2 M_i + M_{i+1}) / 6 = 0 and v_{i+1} - v_i - h (M_i + M_{i+1}) / 2 = 0; then
@@ -95,6 +96,11 @@ class Nlp:
         self.ih = self.variables((n,), (0,), MIN_H, np.inf)
         self.ih_grid = np.broadcast_to(self.ih, (N, n))
         self.iM, self.iv, self.iq = (np.full((N, n + 1), -1) for _ in range(3))
+        # the fixed end values of v and M: zero at rest, else the problem's start and end states
+        self.M_fixed, self.v_fixed = np.zeros((N, n + 1)), np.zeros((N, n + 1))
+        if problem.ends is not None:
+            e = problem.ends
+            self.M_fixed[:, 0], self.M_fixed[:, n], self.v_fixed[:, 0], self.v_fixed[:, n] = e.a0, e.a1, e.v0, e.v1
         self.iM[:, 1:-1] = self.variables((n - 1, N), (1, 0))
         self.iv[:, 1:-1] = self.variables((n - 1, N), (1, 0))
         self.iq[:, [1, n - 1]] = self.variables((2, N), (1, 0))
@@ -147,8 +153,8 @@ class Nlp:
 
     def state(self, x: np.ndarray) -> State:
         N, n = self.N, self.n
-        M = np.where(self.iM >= 0, x[self.iM], 0.0)
-        v = np.where(self.iv >= 0, x[self.iv], 0.0)
+        M = np.where(self.iM >= 0, x[self.iM], self.M_fixed)
+        v = np.where(self.iv >= 0, x[self.iv], self.v_fixed)
         q = np.empty((N, n + 1))
         q[:, 0], q[:, 2:n - 1], q[:, n] = self.W[:, 0], self.W[:, 1:-1], self.W[:, -1]
         q[:, [1, n - 1]] = x[self.iq[:, [1, n - 1]]]
@@ -231,9 +237,9 @@ class Nlp:
 
     def x0(self, h0: np.ndarray) -> np.ndarray:
         """The NLP's start at durations h0: the spline of h0 fills the knots, each part its own variables."""
-        k = spline.solve(h0[None], self.W)
+        k = spline.solve(h0[None], self.W, self.problem.ends)
         M, q = k.M[0], k.q[0]
-        v = np.zeros_like(M)
+        v = self.v_fixed.copy()
         v[:, 1:-1] = k.velocity_bounds()[0][0][:, 1:]          # the left-end velocity of every interval
         x = np.zeros(self.nx)
         x[self.ih] = h0

@@ -51,6 +51,25 @@ def balanced_alpha(waypoints, limits: Limits) -> float:
     return float(min(W.shape[0] * T[k] ** 6 / jerk[k], MAX_MAGNITUDE))
 
 
+def check_ends(ends, lim: Limits, joints: int) -> spline.Ends | None:
+    """The start and end states, each within its joint's velocity and acceleration limit; None at rest."""
+    names = ("start velocity", "start acceleration", "end velocity", "end acceleration")
+    keys = ("start_velocity_deg_s", "start_acceleration_deg_s2", "end_velocity_deg_s", "end_acceleration_deg_s2")
+    bounds = (lim.velocity_deg_s, lim.acceleration_deg_s2, lim.velocity_deg_s, lim.acceleration_deg_s2)
+    values = (ends.v0, ends.a0, ends.v1, ends.a1)
+    for name, key, x, bound in zip(names, keys, values, bounds):
+        x = np.asarray(x, dtype=float)
+        if x.shape != (joints,) or not np.all(np.isfinite(x)):
+            raise InputError(f"[waypoints] {key} needs {joints} finite values, one per joint, got {x.tolist()}")
+        over = np.abs(x) > np.asarray(bound, float)
+        if over.any():
+            j = int(np.argmax(over))
+            raise InputError(f"[waypoints] {key}: the {name} of joint {j + 1}, {x[j]:g}, is beyond its limit "
+                             f"{bound[j]:g}: no plan can start or end so")
+    out = spline.Ends(*(np.asarray(x, dtype=float).copy() for x in values))
+    return None if out.at_rest else out
+
+
 def alpha_of(env: Environment) -> float:
     """The environment's alpha: [objective] alpha, or balanced on its own plan points (``"auto"``)."""
     if env.objective.alpha is not None:
@@ -96,6 +115,7 @@ class TimeJerkProblem:
     k_t: float
     dynamics: object | None = None   # alcpso.models.dynamics.ArmDynamics: torque limits and energy need it
     k_e: float = 0.0                 # weight of the energy integral in the objective
+    ends: spline.Ends | None = None  # the start and end states (v0, a0, v1, a1 per joint, deg/s, deg/s²); None: rest
     families: tuple = field(init=False, repr=False, compare=False)   # alcpso.task.limits: g's columns, in order
 
     def __post_init__(self):
@@ -130,6 +150,8 @@ class TimeJerkProblem:
             if over[j, k] > 0:      # no timing can help: the spline passes through every plan point
                 raise InputError(f"plan point {k + 1} of joint {j + 1} is {w[j, k]:.6g} deg, outside its range "
                                  f"[{ranges[j, 0]:.6g}, {ranges[j, 1]:.6g}] deg ([limits] position_deg)")
+        if self.ends is not None:
+            object.__setattr__(self, "ends", check_ends(self.ends, self.limits, w.shape[0]))
         object.__setattr__(self, "families", tuple(limits.families(self)))
 
     @property
@@ -155,7 +177,10 @@ class TimeJerkProblem:
         W = plan_points(env) if waypoints is None else waypoints
         if alpha is None:
             alpha = env.objective.alpha if env.objective.alpha is not None else balanced_alpha(W, env.limits)
-        return cls(W, env.limits, alpha, env.objective.k_t[0] if k_t is None else k_t, dyn, env.objective.k_e)
+        ends = env.waypoints.ends
+        if ends is not None:                # a key left out is at rest; check_ends checks the lengths given
+            ends = spline.Ends(*(np.zeros(np.shape(W)[0]) if x is None else np.asarray(x, dtype=float) for x in ends))
+        return cls(W, env.limits, alpha, env.objective.k_t[0] if k_t is None else k_t, dyn, env.objective.k_e, ends)
 
     @property
     def joints(self) -> int:
@@ -204,7 +229,7 @@ class TimeJerkProblem:
         return H
 
     def knots(self, H) -> spline.Knots:
-        return spline.solve(self.check_h(H), self.waypoints)
+        return spline.solve(self.check_h(H), self.waypoints, self.ends)
 
     def evaluate(self, H) -> Evaluation:
         """Objective, constraints and parts for every row of H (one spline solve per block of rows).
@@ -249,7 +274,7 @@ class TimeJerkProblem:
         return -(-P // blocks)
 
     def _evaluate(self, H: np.ndarray) -> Evaluation:
-        b = limits.Batch(self, H, spline.solve(H, self.waypoints))
+        b = limits.Batch(self, H, spline.solve(H, self.waypoints, self.ends))
         objective = self.k_t * self.joints * b.total + self.alpha * (1.0 - self.k_t) * b.extrema[3]
         g, parts = [], {}
         for family in self.families:

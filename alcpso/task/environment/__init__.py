@@ -301,8 +301,17 @@ def _circle(where: str, t: dict[str, Any], ramp_time: float, plan: int) -> Path:
     return p
 
 
+END_KEYS = ("start_velocity_deg_s", "start_acceleration_deg_s2", "end_velocity_deg_s", "end_acceleration_deg_s2")
+
+
 def _waypoints(where: str, t: dict[str, Any]) -> Waypoints:
+    """The section; the end states are checked against the joints and the limits by the problem."""
     check_keys(where, "waypoints", t, Waypoints)
+    ends = {k: vector(where, "waypoints", k, t[k]) for k in END_KEYS if k in t}
+    return replace(_plan_points(where, t), **ends)
+
+
+def _plan_points(where: str, t: dict[str, Any]) -> Waypoints:
     source = t.get("source", "table")
     if source not in ("table", "ik"):
         raise InputError(f"{where}: [waypoints] source must be \"table\" or \"ik\", got {source!r}")

@@ -120,10 +120,11 @@ class Batch:
     @classmethod
     def of(cls, problem, H: np.ndarray, jacobian: bool = False) -> Batch:
         """The batch of H as the smooth rows need it (with tangents when ``jacobian``)."""
+        W, ends = problem.waypoints, problem.ends
         if jacobian:
-            k, dqk, dMk = spline.tangent(H, problem.waypoints)
+            k, dqk, dMk = spline.tangent(H, W, ends=ends)
             return cls(problem, H, k, (dqk, dMk))
-        k = spline.solve_single(H, problem.waypoints) if H.shape[0] == 1 else spline.solve(H, problem.waypoints)
+        k = spline.solve_single(H, W, ends) if H.shape[0] == 1 else spline.solve(H, W, ends)
         return cls(problem, H, k)
 
     @property

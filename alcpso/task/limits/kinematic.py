@@ -77,7 +77,7 @@ def _roots(theta: np.ndarray, k: int):
 
 
 class VelocityPart(Part):
-    """The angles theta (fixed at pi/4, v = 0, at the resting ends), v / V + cos 2 theta = 0 at the interior
+    """The angles theta (fixed at both ends: pi/4 at rest, v = 0), v / V + cos 2 theta = 0 at the interior
     knots, and the two Bernstein margin rows of every interval."""
 
     def __init__(self, nlp):
@@ -85,11 +85,13 @@ class VelocityPart(Part):
         self.V = _limit(nlp.problem.limits.velocity_deg_s, (slice(None), None)) * nlp.shrink
         self.ia = np.full((N, n + 1), -1)
         self.ia[:, 1:-1] = nlp.variables((n - 1, N), (1, 0), 0.0, np.pi / 2)
+        # the ends' angles, fixed: pi/4 at rest (v = 0), else v = -V cos 2 theta of the given end velocity
+        self.fixed = 0.5 * np.arccos(np.clip(-nlp.v_fixed / self.V, -1.0, 1.0))
         self.r_root = nlp.rows((n - 1, N), (1, 0), 0.0, 0.0)
         self.r_peak = nlp.rows((2, n, N), (0, 2, 1), 0.0, np.inf)
 
     def theta(self, s) -> np.ndarray:
-        return np.where(self.ia >= 0, s.x[self.ia], np.pi / 4)
+        return np.where(self.ia >= 0, s.x[self.ia], self.fixed)
 
     def start(self, nlp, knots, x):
         # Each angle starts where both margins are >= FLOOR (a root at its bound 0 has no slope: IPOPT then
