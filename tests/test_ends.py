@@ -40,7 +40,8 @@ def test_the_spline_is_scipys_clamped_cubic_through_its_knots():
         for j in range(3):
             cs = CubicSpline(t, k.q[p, j], bc_type=((1, ends.v0[j]), (1, ends.v1[j])))
             np.testing.assert_allclose(cs(t, 2), k.M[p, j], atol=1e-9)
-            assert cs(0.0, 2) == pytest.approx(ends.a0[j], abs=1e-9) and cs(t[-1], 2) == pytest.approx(ends.a1[j], abs=1e-9)
+            assert cs(0.0, 2) == pytest.approx(ends.a0[j], abs=1e-9)
+            assert cs(t[-1], 2) == pytest.approx(ends.a1[j], abs=1e-9)
             np.testing.assert_array_equal(k.q[p, j][[0, 2, 3, 4, 5, 7]], W[j])
     single = spline.solve_single(H[:1], W, ends)
     np.testing.assert_allclose(single.Mk, k.Mk[:, :, :1], atol=1e-12)
@@ -73,7 +74,7 @@ def test_the_nlp_with_moving_ends_has_exact_derivatives():
     nlp = largescale.Nlp(p, 1e-9)
     rng = np.random.default_rng(3)
     x = nlp.x0(p.uniform_start() * rng.uniform(0.7, 1.3, p.intervals)) * rng.uniform(0.9, 1.1, nlp.nx)
-    lam, eps = rng.normal(size=nlp.ng), 1e-6
+    eps = 1e-6
 
     def jacobian(y):
         return sparse.csc_matrix((nlp.jacobian(y), nlp.jac_row, nlp.jac_colind), shape=(nlp.ng, nlp.nx)).toarray()
@@ -94,8 +95,9 @@ def test_a_plan_from_a_moving_robot_starts_there_and_holds_every_limit(method, k
     traj = p.trajectory(r.h)
     T = traj.duration
     for order, start, end in ((1, p.ends.v0, p.ends.v1), (2, p.ends.a0, p.ends.a1)):
-        np.testing.assert_allclose(traj(np.array([0.0]), order)[0], start, rtol=0, atol=1e-12 * (1 + np.abs(start).max()))
-        np.testing.assert_allclose(traj(np.array([T]), order)[0], end, rtol=0, atol=1e-9 * (1 + np.abs(end).max()))
+        at_start, at_end = traj(np.array([0.0]), order)[0], traj(np.array([T]), order)[0]
+        np.testing.assert_allclose(at_start, start, rtol=0, atol=1e-12 * (1 + np.abs(start).max()))
+        np.testing.assert_allclose(at_end, end, rtol=0, atol=1e-9 * (1 + np.abs(end).max()))
     assert check_trajectory(traj, p.limits, 1000.0).worst_ratio <= 1 + 1e-9
 
 
@@ -113,5 +115,5 @@ def test_ends_in_a_task_file_and_their_bad_values(tmp_path):
     assert TimeJerkProblem.from_environment(load("end_velocity_deg_s = [0, 0, 0, 0, 0, 0]")).ends is None
     with pytest.raises(InputError, match="start_velocity_deg_s needs 6 finite values"):
         TimeJerkProblem.from_environment(load("start_velocity_deg_s = [1.0]"))
-    with pytest.raises(InputError, match="end_acceleration_deg_s2: the end acceleration of joint 1, 1e\\+06, is beyond"):
+    with pytest.raises(InputError, match=r"end_acceleration_deg_s2: the end acceleration of joint 1, 1e\+06, is"):
         TimeJerkProblem.from_environment(load("end_acceleration_deg_s2 = [1e6, 0, 0, 0, 0, 0]"))
