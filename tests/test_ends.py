@@ -33,7 +33,7 @@ def test_the_spline_is_scipys_clamped_cubic_through_its_knots():
     rng = np.random.default_rng(0)
     W = rng.normal(size=(3, 6)) * 20
     H = rng.uniform(0.5, 2.0, (4, 7))
-    ends = spline.Ends.of([1.0, -2.0, 0.5], [0.3, 0.0, -1.0], [-0.7, 0.2, 0.0], [0.1, -0.4, 0.9], joints=3)
+    ends = spline.Ends(*map(np.array, ([1.0, -2.0, 0.5], [0.3, 0.0, -1.0], [-0.7, 0.2, 0.0], [0.1, -0.4, 0.9])))
     k = spline.solve(H, W, ends)
     for p in range(4):
         t = np.concatenate([[0.0], np.cumsum(H[p])])
@@ -46,7 +46,7 @@ def test_the_spline_is_scipys_clamped_cubic_through_its_knots():
     single = spline.solve_single(H[:1], W, ends)
     np.testing.assert_allclose(single.Mk, k.Mk[:, :, :1], atol=1e-12)
     rest = spline.solve(H, W)
-    same = spline.solve(H, W, spline.Ends.of(joints=3))
+    same = spline.solve(H, W, spline.Ends(*np.zeros((4, 3))))
     assert np.array_equal(rest.Mk, same.Mk) and np.array_equal(rest.qk, same.qk)      # bit for bit at rest
 
 

@@ -30,18 +30,22 @@ class Ends:
     v1: np.ndarray
     a1: np.ndarray
 
-    @classmethod
-    def of(cls, v0=0.0, a0=0.0, v1=0.0, a1=0.0, joints: int = 1) -> Ends:
-        return cls(*(np.broadcast_to(np.asarray(x, dtype=float), (joints,)).copy() for x in (v0, a0, v1, a1)))
-
     @property
     def at_rest(self) -> bool:
         return not any(np.any(x) for x in (self.v0, self.a0, self.v1, self.a1))
 
+    @staticmethod
+    def moving(ends: Ends | None) -> Ends | None:
+        """None at rest: the arithmetic of a rest-to-rest spline stays what it was, bit for bit."""
+        return None if ends is None or ends.at_rest else ends
 
-def _ends(ends: Ends | None) -> Ends | None:
-    """None for ends at rest: the arithmetic of a rest-to-rest spline stays what it was, bit for bit."""
-    return None if ends is None or ends.at_rest else ends
+
+def _plan_knots(W: np.ndarray, n: int) -> np.ndarray:
+    """(n + 1, N) knot positions with the virtual knots provisionally at their neighbouring plan points."""
+    qb = np.empty((n + 1, W.shape[0]))
+    qb[0], qb[1], qb[n - 1], qb[n] = W[:, 0], W[:, 0], W[:, -1], W[:, -1]
+    qb[2:n - 1] = W[:, 1:-1].T
+    return qb
 
 
 def _virtual_base(qb: np.ndarray, ends: Ends | None, h0, hl) -> np.ndarray:
@@ -151,7 +155,7 @@ def solve(H: np.ndarray, waypoints: np.ndarray, ends: Ends | None = None) -> Kno
     H: (P, n) positive interval durations; waypoints: (N, K) plan points, K = n - 1 >= 2; ends: the start
     and end states (default: at rest).
     """
-    ends = _ends(ends)
+    ends = Ends.moving(ends)
     H = np.asarray(H, dtype=float)
     W = np.asarray(waypoints, dtype=float)
     P, n = H.shape
@@ -165,9 +169,7 @@ def solve(H: np.ndarray, waypoints: np.ndarray, ends: Ends | None = None) -> Kno
 
     # Knot positions with the virtual knots provisionally at their neighbouring plan points;
     # their M-dependent parts are moved into the matrix below.
-    qb = np.empty((n + 1, N))
-    qb[0], qb[1], qb[n - 1], qb[n] = W[:, 0], W[:, 0], W[:, -1], W[:, -1]
-    qb[2:n - 1] = W[:, 1:-1].T
+    qb = _plan_knots(W, n)
     if ends is None:
         slope = np.diff(qb, axis=0)[:, :, None] * inv_h[:, None, :]       # (n, N, P)
     else:
@@ -207,11 +209,7 @@ def solve(H: np.ndarray, waypoints: np.ndarray, ends: Ends | None = None) -> Kno
     for r in range(m - 2, -1, -1):
         np.subtract(rhs[r], cp[r] * Mk[r + 2], out=Mk[r + 1])
 
-    if ends is None:
-        qk = np.empty((n + 1, N, P))
-        qk[:] = qb[:, :, None]
-    else:
-        qk = qv
+    qk = qv if ends is not None else np.repeat(qb[:, :, None], P, axis=2)
     qk[1] += Mk[1] * (h0 * h0 * (1.0 / 6.0))
     qk[n - 1] += Mk[n - 1] * (hl * hl * (1.0 / 6.0))
     return Knots(h=H, qk=qk, Mk=Mk)
@@ -252,7 +250,7 @@ def tangent(H: np.ndarray, waypoints: np.ndarray, dH: np.ndarray | None = None,
     >>> bool(np.allclose(dM[0], fd, atol=1e-6))
     True
     """
-    ends = _ends(ends)
+    ends = Ends.moving(ends)
     H = np.asarray(H, dtype=float)
     single = H.shape[0] == 1
     knots = solve_single(H, waypoints, ends) if single else solve(H, waypoints, ends)
@@ -291,9 +289,7 @@ def tangent(H: np.ndarray, waypoints: np.ndarray, dH: np.ndarray | None = None,
         dsup[:, -2] -= dgl
 
     # Right-hand side b = 6 (slope_{r+1} - slope_r), slope_i = dq_i / h_i with fixed plan-point steps.
-    qb = np.empty((n + 1, N))
-    qb[0], qb[1], qb[n - 1], qb[n] = W[:, 0], W[:, 0], W[:, -1], W[:, -1]
-    qb[2:n - 1] = W[:, 1:-1].T
+    qb = _plan_knots(W, n)
     slope = np.diff(qb, axis=0)[:, :, None] / Ht[:, None, :]              # (n, N, P)
     if ends is not None:
         slope = np.diff(_virtual_base(qb, ends, h0, hl), axis=0) / Ht[:, None, :]
@@ -364,7 +360,7 @@ def solve_single(H: np.ndarray, waypoints: np.ndarray, ends: Ends | None = None)
     """
     from scipy.linalg.lapack import dgtsv
 
-    ends = _ends(ends)
+    ends = Ends.moving(ends)
     H = np.asarray(H, dtype=float)
     W = np.asarray(waypoints, dtype=float)
     if H.ndim != 2 or H.shape[0] != 1:
@@ -375,9 +371,7 @@ def solve_single(H: np.ndarray, waypoints: np.ndarray, ends: Ends | None = None)
         raise ValueError(f"h needs {K + 1} intervals for {K} plan points, got {n}")
     h = H[0]
     m = n - 1
-    qb = np.empty((n + 1, N))
-    qb[0], qb[1], qb[n - 1], qb[n] = W[:, 0], W[:, 0], W[:, -1], W[:, -1]
-    qb[2:n - 1] = W[:, 1:-1].T
+    qb = _plan_knots(W, n)
     if ends is not None:
         qb = _virtual_base(qb, ends, h[:1], h[-1:])[:, :, 0]
     slope = np.diff(qb, axis=0) / h[:, None]                          # (n, N)
