@@ -30,11 +30,11 @@ from dataclasses import replace
 
 import numpy as np
 from common import log
-from threadpoolctl import threadpool_limits
 
 from alcpso.base import outputs, resources
 from alcpso.base.errors import InputError
 from alcpso.solvers.result import STRICT
+from alcpso.solvers.slsqp import one_blas_thread
 from alcpso.solvers.space import FeasibleSampler, uniform_on_simplex
 from alcpso.solvers.sqp import run_starts
 from alcpso.task import problems
@@ -54,7 +54,7 @@ def certify(name: str, k_t: float, starts: int, seed: int) -> dict:
     rng = np.random.default_rng(seed)                   # the starts of sqp.multistart for this seed
     X = np.vstack([p.uniform_start(), uniform_on_simplex(rng, starts - 1, p.intervals, p.limits.total_time_s),
                    FeasibleSampler(p, settings.lo_fraction)(np.random.default_rng(seed + 1), starts)])
-    with threadpool_limits(limits=1, user_api="blas"):
+    with one_blas_thread():
         xs = np.array([r.x for r in run_starts(p, settings, X)])
     e = p.evaluate(xs)
     key = np.where(e.max_violation <= STRICT, e.objective, np.inf)

@@ -8,10 +8,10 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.optimize import minimize
-from threadpoolctl import threadpool_limits
 
 from alcpso.models import spline
 from alcpso.solvers.result import FEASIBILITY_TOL
+from alcpso.solvers.slsqp import one_blas_thread
 from alcpso.solvers.space import box, uniform_on_simplex
 
 
@@ -78,7 +78,7 @@ def _run(problem, settings, x0):
     s = _Smooth(problem, settings.fd_step)
     lo, hi = box(problem, settings.lo_fraction)
     x0 = np.clip(np.asarray(x0, dtype=float), lo, hi)
-    with threadpool_limits(limits=1, user_api="blas"):
+    with one_blas_thread():
         res = minimize(s.f, x0, jac=s.df, method="SLSQP", bounds=list(zip(lo, hi)),
                        constraints=[{"type": "ineq", "fun": s.c, "jac": s.dc}],
                        options={"maxiter": settings.maxiter, "ftol": settings.ftol})

@@ -91,11 +91,10 @@ def alcpso_rows(names, seeds):
 def exact_multistart(problem, settings, seed):
     """``sqp.multistart`` now, per start: (f if feasible else inf, SLSQP iterations), same starts as
     ``fd_baseline.multistart``; all starts in lockstep, one batched evaluation per step."""
-    from threadpoolctl import threadpool_limits
-
+    from alcpso.solvers.slsqp import one_blas_thread
     from alcpso.solvers.sqp import run_starts
 
-    with threadpool_limits(limits=1, user_api="blas"):
+    with one_blas_thread():
         runs = run_starts(problem, settings, fd_baseline.starts_of(problem, settings, seed))
     e = problem.evaluate(np.array([r.x for r in runs]))
     return [(float(f) if v <= FEASIBILITY_TOL else np.inf, r.nit)

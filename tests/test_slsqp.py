@@ -14,7 +14,7 @@ from alcpso.solvers.sqp import _Batch, multistart, run_starts
 from alcpso.task import problems
 from alcpso.task.problem import TimeJerkProblem
 
-pytestmark = pytest.mark.skipif(slsqp._slsqp is None, reason="this scipy has no reverse-communication SLSQP")
+pytestmark = pytest.mark.skipif(slsqp._routine() is None, reason="this scipy has no reverse-communication SLSQP")
 
 
 def problem(name="paper", k_t=0.5):
@@ -68,7 +68,7 @@ def test_the_public_minimize_fallback_gives_the_same_optima(monkeypatch):
     env, p = problem("five_joint", 1.0)
     settings = replace(env.sqp, starts=6)
     lockstep = multistart(p, settings, seed=4)
-    monkeypatch.setattr(slsqp, "_slsqp", None)
+    monkeypatch.setattr(slsqp, "_routine", lambda: None)
     fallback = multistart(p, settings, seed=4)
     assert lockstep.feasible and fallback.feasible
     assert fallback.objective == pytest.approx(lockstep.objective, rel=1e-9)
@@ -82,7 +82,7 @@ def test_a_private_routine_that_refuses_its_arguments_falls_back_with_a_warning(
     def other_scipy(*args):
         raise TypeError("slsqp() takes 9 positional arguments")
 
-    monkeypatch.setattr(slsqp, "_slsqp", other_scipy)
+    monkeypatch.setattr(slsqp, "_routine", lambda: other_scipy)
     with pytest.warns(RuntimeWarning, match="one by one"):
         fallback = multistart(p, settings, seed=2)
     assert fallback.objective == pytest.approx(lockstep.objective, rel=1e-9)
@@ -108,3 +108,16 @@ def test_starts_that_fail_at_once_do_not_hold_up_the_others():
     assert p.evaluate(runs[0].x).max_violation[0] <= 1e-9
     assert len({r.message for r in runs}) >= 2
 
+
+
+def test_the_first_slsqp_run_of_a_process_repeats_bit_for_bit():
+    """scipy.optimize loads at the first SLSQP run; loaded inside the one-thread BLAS limit, its BLAS went
+    unlimited and the first run of a fresh process differed from the second in the last bits."""
+    import subprocess
+    import sys
+
+    code = ("import alcpso, numpy as np; env = alcpso.load(); p = alcpso.TimeJerkProblem.from_environment(env, "
+            "k_t=0.5); a = alcpso.solve(p, 'sqp', env).h; b = alcpso.solve(p, 'sqp', env).h; "
+            "print(np.array_equal(a, b))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.stdout.strip() == "True", out.stderr

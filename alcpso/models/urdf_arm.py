@@ -9,6 +9,7 @@ the tip's frame at the end; tests/test_robot_ik.py holds the two equal.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +19,10 @@ from ..base.errors import InputError
 from .urdf import _chain, quiet_urdfdom, read_urdf
 
 _MM = np.array([[1.0, 1.0, 1.0, 1000.0]] * 3 + [[0.0, 0.0, 0.0, 1.0]])     # a placement's metres to mm
+
+
+_BUILT: dict = {}            # (file, size, mtime, base, tip) -> URDFArm, for ``URDFArm.from_environment``
+_BUILT_MAX = 4
 
 
 class URDFArm:
@@ -69,7 +74,20 @@ class URDFArm:
 
     @classmethod
     def from_environment(cls, robot: schema.Robot) -> URDFArm:
-        return cls(robot.urdf, robot.base_link, robot.tip_link)
+        """The arm of ``[robot]``, built once per file as it is on disk (path, size and modification time):
+        the IK, the path deviation and the recording of one command each asked Pinocchio to parse the
+        same URDF again (4 parses, 0.1 s, in ``solve`` on ur5_torque). Pinocchio's ``data`` is then shared
+        by its users in turn; every parallel run here is a process of its own."""
+        try:
+            st = os.stat(robot.urdf)
+            key = (os.path.realpath(robot.urdf), st.st_size, st.st_mtime_ns, robot.base_link, robot.tip_link)
+        except OSError:
+            return cls(robot.urdf, robot.base_link, robot.tip_link)       # says what is wrong with the path
+        arm = _BUILT.pop(key, None) or cls(robot.urdf, robot.base_link, robot.tip_link)
+        _BUILT[key] = arm                                                  # the most recent last
+        while len(_BUILT) > _BUILT_MAX:
+            _BUILT.pop(next(iter(_BUILT)))
+        return arm
 
     @property
     def joints(self) -> int:

@@ -44,6 +44,7 @@ BASE_BYTES = 200e6             # the interpreter, numpy, casadi
 PROGRESS_S = 3.0               # a progress line on stderr every this many seconds
 SCREEN_SAMPLES = 2             # torque samples per interval of the first solve of a task with dynamics
 ACTIVE = 0.9                   # past this fraction of a sampled limit, the family's own samples are solved
+MU_WARM = 1e-3                 # IPOPT's first barrier parameter from the last round's answer
 
 
 def available() -> bool:
@@ -185,7 +186,8 @@ def _progress_callback(nx: int, ng: int, say):
 class Solver:
     """IPOPT on an ``Nlp``, its functions given by numpy callbacks; ``solve(x0)`` -> (x, iterations, status)."""
 
-    def __init__(self, nlp: Nlp, tol: float, max_iter: int, iteration=None, obj_scale: float = 1.0):
+    def __init__(self, nlp: Nlp, tol: float, max_iter: int, iteration=None, obj_scale: float = 1.0,
+                 mu_init: float = 0.1):
         import casadi as ca
 
         nx, ng = nlp.nx, nlp.ng
@@ -217,7 +219,7 @@ class Solver:
         # unless the residual asks for one, another 15 %; each barrier problem solved to 30 mu instead of
         # 10 mu, 2 or 3 iterations fewer, f the same to 1e-7.
         opts = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes", "ipopt.tol": tol,
-                "ipopt.max_iter": max_iter, "ipopt.mu_init": 0.1,
+                "ipopt.max_iter": max_iter, "ipopt.mu_init": mu_init,
                 "ipopt.constr_viol_tol": 1e-10, "ipopt.bound_relax_factor": 0.0,
                 "ipopt.acceptable_tol": 1e-6, "ipopt.acceptable_iter": 3, "ipopt.acceptable_obj_change_tol": 1e-11,
                 "ipopt.acceptable_constr_viol_tol": 1e-10, "ipopt.acceptable_compl_inf_tol": 1e-9,
@@ -325,7 +327,8 @@ def run(problem: TimeJerkProblem, margin: float = 1e-9, tol: float = 1e-7, max_i
     while True:
         t1 = time.perf_counter()
         nlp = Nlp(problem, margin, samples)
-        solver = Solver(nlp, tol, max_iter, iteration if say is not None else None, objective_scale(nlp, tries[0]))
+        solver = Solver(nlp, tol, max_iter, iteration if say is not None else None, objective_scale(nlp, tries[0]),
+                        MU_WARM if before is not None else 0.1)
         t2 = time.perf_counter()
         build += t2 - t1
         state["last"] = t2
@@ -351,6 +354,7 @@ def run(problem: TimeJerkProblem, margin: float = 1e-9, tol: float = 1e-7, max_i
         else:                            # outside between the samples: more of them
             samples = full if samples < full else min(POINTS, 2 * samples)
         before, answers = best, []
+        tries = [best[0]] + [t for t in tries if t is not best[0]]     # warm: the last answer first
     h, f, viol, _, status, c, _ = best
     return Answer(h, f, viol, build, solve, iterations, status, c, started)
 

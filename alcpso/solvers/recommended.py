@@ -35,12 +35,12 @@ import math
 import time
 
 import numpy as np
-from threadpoolctl import threadpool_limits
 
 from ..base.progress import reporter
 from ..schema import RecommendedSettings, SQPSettings
 from ..task.problem import TimeJerkProblem
 from .result import FEASIBILITY_TOL, STRICT, Result, rank
+from .slsqp import one_blas_thread
 from .space import FeasibleSampler
 from .sqp import _history, run_starts
 
@@ -90,7 +90,7 @@ def exact_polish(problem: TimeJerkProblem, sqp_settings: SQPSettings, a, seed: i
     On the paper's arm with ranges 0.5 deg beyond its plan points (K_T = 0.5) the hull's answer was 0.47 %
     above dense SLSQP's; polished, the two agree.
     """
-    with threadpool_limits(limits=1, user_api="blas"):
+    with one_blas_thread():
         run = run_starts(problem, sqp_settings, a.h[None])[0]
     e = problem.evaluate(run.x)
     if not (e.max_violation[0] <= STRICT and e.objective[0] < a.objective):
@@ -174,7 +174,7 @@ def recommended(problem: TimeJerkProblem, settings: RecommendedSettings, sqp_set
     starts = extra + [problem.uniform_start()] + [pool[i] for i in picks]
     if x0 is not None:
         starts.append(problem.check_h(x0)[0])
-    with threadpool_limits(limits=1, user_api="blas"):   # see sqp.sqp: bit-for-bit repeatable
+    with one_blas_thread():   # see sqp.sqp: bit-for-bit repeatable
         runs = run_starts(problem, sqp_settings, np.array(starts))
     ex = problem.evaluate(np.array([r.x for r in runs]))
     ok = ex.max_violation <= FEASIBILITY_TOL

@@ -17,6 +17,7 @@ first.
 
 from __future__ import annotations
 
+import functools
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -24,10 +25,16 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import __version__ as scipy_version
 
-try:                                              # scipy >= 1.16
-    from scipy.optimize._slsqplib import slsqp as _slsqp
-except ImportError:                               # pragma: no cover - older or newer scipy
-    _slsqp = None
+
+@functools.cache
+def _routine():
+    """scipy's private SLSQP routine (scipy >= 1.16), or None; imported at the first SLSQP run, so that a
+    command that never runs SLSQP does not load scipy.optimize (0.13 s)."""
+    try:
+        from scipy.optimize._slsqplib import slsqp
+    except ImportError:                           # pragma: no cover - older or newer scipy
+        return None
+    return slsqp
 
 # scipy's messages for SLSQP's exit modes (``_minimize_slsqp``).
 EXIT_MODES = {-1: "Gradient evaluation required (g & a)",
@@ -112,7 +119,7 @@ class _Start(_Point):
 
     def step(self) -> bool:
         """SLSQP until its next request; False when it has finished."""
-        _slsqp(self.state, self.fx, self.g, self.C, self.d, self.x, self.mult, self.xl, self.xu,
+        _routine()(self.state, self.fx, self.g, self.C, self.d, self.x, self.mult, self.xl, self.xu,
                self.buffer, self.indices)
         return abs(self.state["mode"]) == 1
 
@@ -128,6 +135,17 @@ class _Start(_Point):
                    self.iterates, self.evaluations)
 
 
+def one_blas_thread():
+    """``threadpool_limits`` to one BLAS thread, with scipy's SLSQP (and its BLAS) loaded first: a BLAS
+    library that loads inside the limit is not limited, and the first SLSQP run of a process then
+    differed in its last bits from the next one. Every SLSQP run goes inside it (one BLAS thread: the
+    order of summation in BLAS kernels is then fixed, and the iterates repeat bit for bit)."""
+    from threadpoolctl import threadpool_limits
+
+    _routine()
+    return threadpool_limits(limits=1, user_api="blas")
+
+
 def minimize_many(evaluate: Evaluate, X0: np.ndarray, lo: np.ndarray, hi: np.ndarray, rows: list,
                   maxiter: int, ftol: float) -> list[Run]:
     """Minimise f subject to c >= 0 and lo <= x <= hi by SLSQP from every row of X0, in lockstep.
@@ -137,7 +155,7 @@ def minimize_many(evaluate: Evaluate, X0: np.ndarray, lo: np.ndarray, hi: np.nda
     on the others only through the rounding of a batched evaluation.
     """
     lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
-    if _slsqp is None:
+    if _routine() is None:
         return _one_by_one(evaluate, X0, lo, hi, rows, maxiter, ftol)
     starts = [_Start(x0, lo, hi, r, maxiter, ftol) for x0, r in zip(X0, rows)]
     _evaluate(evaluate, starts)                    # scipy evaluates f, g, c and C at x0 first

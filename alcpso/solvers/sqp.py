@@ -15,12 +15,11 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from threadpoolctl import threadpool_limits
 
 from ..schema import SQPSettings
 from ..task.problem import TimeJerkProblem
 from .result import FEASIBILITY_TOL, History, Result
-from .slsqp import minimize_many
+from .slsqp import minimize_many, one_blas_thread
 from .space import box, scale_range, uniform_on_simplex
 
 
@@ -143,7 +142,7 @@ def sqp(problem: TimeJerkProblem, settings: SQPSettings, x0=None) -> Result:
     x0 = problem.uniform_start() if x0 is None else problem.check_h(x0)[0]
     # One BLAS thread: with several, the order of summation in BLAS kernels varies and SLSQP's
     # iterates differ in the last bits from run to run (and slow down on a loaded machine).
-    with threadpool_limits(limits=1, user_api="blas"):
+    with one_blas_thread():
         r, = run_starts(problem, settings, x0[None, :])
     wall = time.perf_counter() - t0
     return Result.at(problem, r.x, method="sqp", nit=r.nit, nfev=r.nfev, wall_s=wall, seed=None,
@@ -160,7 +159,7 @@ def multistart(problem: TimeJerkProblem, settings: SQPSettings, seed: int) -> Re
     rng = np.random.default_rng(seed)
     starts = np.vstack([problem.uniform_start(), uniform_on_simplex(rng, settings.starts - 1, problem.intervals,
                                                                     problem.limits.total_time_s)])
-    with threadpool_limits(limits=1, user_api="blas"):     # see sqp()
+    with one_blas_thread():     # see sqp()
         runs = run_starts(problem, settings, starts)
     e = problem.evaluate(np.array([r.x for r in runs]))
     ok = e.max_violation <= FEASIBILITY_TOL

@@ -16,7 +16,6 @@ import logging
 import time
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from .. import schema
 from ..base.errors import InputError
@@ -336,6 +335,8 @@ def ik_reader(arm, q0_deg, path, settings: schema.IKSettings, times, *, progress
             raise InputError(f"the IK cannot follow the path: the tip is {err[k]:.3g} mm from the desired point "
                              f"at {_where(path, float(t[k]))}, above [ik] tolerance_mm = {tol:g} (a singularity, "
                              "a point out of reach, or a path too fast for gain and damping)")
+
+    from scipy.integrate import solve_ivp  # here: a task of plan points in a table never loads it (0.4 s)
 
     order = np.argsort(times, kind="stable")
     sorted_t = times[order]
