@@ -451,14 +451,18 @@ def test_tracking_error_above_the_tolerance_names_where(env, tmp_path, capsys):
     assert "% of the path, between plan points" in str(e.value)
 
 
-def test_start_is_brought_onto_the_path(tmp_path):
-    """A start 50 mm off the line's start: iterated DLS puts the tip on it before integrating."""
+def test_start_is_brought_onto_the_path(tmp_path, caplog):
+    """A start 50 mm off the line's start: iterated DLS puts the tip on it before integrating, and one line
+    says that the approach from start_deg is not planned."""
     text = planar_text([1000.0, 800.0], [10.0, 40.0], LINE.format(a="1200, 700", b="900, 300", k=4))
     env = environment.load(write(tmp_path, text))
     arm, path = waypoints.task_of(env)
     assert np.linalg.norm(arm.forward(np.deg2rad(env.robot.start_deg)) - [1200, 700]) > 40
-    _, q = waypoints.path_plan_points(env)
+    with caplog.at_level("WARNING", logger="alcpso"):
+        _, q = waypoints.path_plan_points(env)
     np.testing.assert_allclose(arm.forward(np.deg2rad(q.T)), path.plan_positions(), atol=0.1)
+    said = [r.getMessage() for r in caplog.records if "approach from start_deg" in r.getMessage()]
+    assert len(said) == 1 and "mm from the path's start" in said[0]
 
 
 MORE_BAD = {
@@ -507,3 +511,24 @@ def test_long_runs_report_progress(env, monkeypatch):
     arm, path = waypoints.task_of(env.with_changes(waypoints=schema.Waypoints("ik", None)))
     ik.solve_ik(arm, env.robot.start_deg, path, env.ik, path.plan_times(), progress=seen.append)
     assert seen and all(0.0 <= f <= 1.0 for f in seen) and seen == sorted(seen)
+
+
+def test_a_closed_path_can_end_in_its_start_configuration(tmp_path):
+    """The paper's circle drifts: its last plan point is not its first (eq. 11's additional task). With
+    [path] close_in_start the cycle ends where it began, joints and all; an open path is refused."""
+    text = resources.data("problems", "circle_13.toml").read_text()
+    from alcpso.task import problems
+
+    env = problems.task("circle_13")
+    W = waypoints.plan_points(env)
+    assert np.abs(W[:, -1] - W[:, 0]).max() > 0.05                     # the drift
+    closed_env = environment.load(write(tmp_path, text.replace("[path]\n", "[path]\nclose_in_start = true\n", 1)))
+    Wc = waypoints.plan_points(closed_env)
+    np.testing.assert_array_equal(Wc[:, -1], Wc[:, 0])
+    np.testing.assert_array_equal(Wc[:, :-1], W[:, :-1])
+    p = TimeJerkProblem.from_environment(closed_env, k_t=1.0)
+    assert solve(p, "sqp", closed_env, seed=1).max_violation <= 1e-7
+    half = text.replace("[path]\n", "[path]\nclose_in_start = true\n", 1)
+    half = half.replace("turn_deg = 360.0", "turn_deg = 180.0")
+    with pytest.raises(InputError, match="close_in_start needs a closed path, and this one ends 800 mm"):
+        waypoints.plan_points(environment.load(write(tmp_path, half)))

@@ -102,6 +102,9 @@ class Path:
     orientation_deviation_deg : float or None
         With ``[ik] task = "pose"``: a tolerance on how far the tool's orientation strays from the held
         one between plan points, degrees; None: reported, not refined on.
+    close_in_start : bool
+        A closed path whose last plan point is its first one, joints and all: the IK's drift (5.7 deg on a
+        redundant arm's full circle) would otherwise move every repeated cycle.
     """
 
     center_mm: tuple[float, ...]
@@ -115,6 +118,7 @@ class Path:
     deviation_mm: float | None = None
     max_plan_points: int | None = field(default=None, metadata={"minimum": 2})
     orientation_deviation_deg: float | None = None
+    close_in_start: bool = False
 
     kind = "circle"
 
@@ -153,6 +157,9 @@ class Segments:
     orientation_deviation_deg : float or None
         With ``[ik] task = "pose"``: a tolerance on how far the tool's orientation strays from the held
         one between plan points, degrees; None: reported, not refined on.
+    close_in_start : bool
+        A closed path whose last plan point is its first one, joints and all: the IK's drift (5.7 deg on a
+        redundant arm's full circle) would otherwise move every repeated cycle.
     """
 
     kind: str
@@ -164,6 +171,7 @@ class Segments:
     deviation_mm: float | None = None
     max_plan_points: int | None = field(default=None, metadata={"minimum": 2})
     orientation_deviation_deg: float | None = None
+    close_in_start: bool = False
 
     @property
     def dimension(self) -> int:

@@ -249,9 +249,15 @@ def ik_reader(arm, q0_deg, path, settings: schema.IKSettings, times, *, progress
     check_reach(arm, q0, path)
     tol = settings.tolerance_mm
     start = path.position(0.0)
-    if np.linalg.norm(arm.forward(q0) - start) > tol:
+    miss = float(np.linalg.norm(arm.forward(q0) - start))
+    if miss > tol:
+        given = q0
         q0 = bring_to_start(arm, q0, start, settings)
         extra = _tasks(arm, settings, q0)
+        logging.getLogger(__name__).warning(
+            f"alcpso ik: [robot] start_deg puts the tip {miss:.3g} mm from the path's start; the plan starts where "
+            f"damped least squares brought the arm (up to {np.rad2deg(np.abs(q0 - given)).max():.3g} deg away): "
+            "the approach from start_deg is not part of the plan")
 
     wv_inv = 1.0 / np.asarray(settings.joint_weights, dtype=float)        # W_v⁻¹ (diagonal)
     w_inv = np.diag(1.0 / np.asarray(settings.task_weights, dtype=float))  # W⁻¹

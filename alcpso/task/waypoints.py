@@ -72,6 +72,7 @@ def path_plan_points(env: schema.Environment, parameters=None) -> tuple[np.ndarr
         q = solve_ik(arm, env.robot.start_deg, path, env.ik, times, ranges=env.limits.position_deg).T
     except InputError as e:
         raise InputError(f"{env.source}: {e}") from None
+    q = closed(env, path, q)
     if parameters is not None:
         return times, q
     try:
@@ -101,11 +102,25 @@ def path_reader(env: schema.Environment):
 
     def plan(parameters) -> np.ndarray:
         try:
-            return read(parameter_times(path, parameters)).T
+            return closed(env, path, read(parameter_times(path, parameters)).T)
         except InputError as e:
             raise InputError(f"{env.source}: {e}") from None
 
     return plan
+
+
+def closed(env: schema.Environment, path, q: np.ndarray) -> np.ndarray:
+    """The plan points (joints, points) with the last one the first, joints and all, where ``[path]
+    close_in_start`` asks for it; a path that does not end where it starts is refused."""
+    if not env.path.close_in_start:
+        return q
+    gap = float(np.linalg.norm(path.position(path.duration) - path.position(0.0)))
+    if gap > env.ik.tolerance_mm:
+        raise InputError(f"{env.source}: [path] close_in_start needs a closed path, and this one ends {gap:.4g} mm "
+                         f"from its start (more than [ik] tolerance_mm = {env.ik.tolerance_mm:g})")
+    q = q.copy()
+    q[:, -1] = q[:, 0]
+    return q
 
 
 def plan_points(env: schema.Environment) -> np.ndarray:

@@ -210,11 +210,11 @@ def _check_settings(where: str, settings: dict[str, Any]) -> None:
 
 _TOLERANCE_KEYS = ("deviation_mm", "max_plan_points", "orientation_deviation_deg")
 _PATH_KEYS = {"circle": ("center_mm", "radius_mm", "start_angle_deg", "normal", "turn_deg", "ramp_deg",
-                         "ramp_time_s", "plan_points", *_TOLERANCE_KEYS),
+                         "ramp_time_s", "plan_points", "close_in_start", *_TOLERANCE_KEYS),
               "line": ("start_mm", "end_mm", "ramp_mm", "ramp_time_s", "plan_points", *_TOLERANCE_KEYS),
               "polyline": ("points_mm", "ramp_mm", "ramp_time_s", "plan_points", "corner_radius_mm",
-                           *_TOLERANCE_KEYS)}
-_OPTIONAL = ("start_angle_deg", "normal", "corner_radius_mm", *_TOLERANCE_KEYS)
+                           "close_in_start", *_TOLERANCE_KEYS)}
+_OPTIONAL = ("start_angle_deg", "normal", "corner_radius_mm", "close_in_start", *_TOLERANCE_KEYS)
 
 
 def _path(where: str, t: dict[str, Any]) -> Path | Segments:
@@ -231,6 +231,10 @@ def _path(where: str, t: dict[str, Any]) -> Path | Segments:
             opt[key] = number(where, "path", key, t[key], positive=True)
     if "max_plan_points" in t:
         opt["max_plan_points"] = integer(where, "path", "max_plan_points", t["max_plan_points"], minimum=2)
+    if "close_in_start" in t:
+        if not isinstance(t["close_in_start"], bool):
+            raise InputError(f"{where}: [path] close_in_start must be true or false, got {t['close_in_start']!r}")
+        opt["close_in_start"] = t["close_in_start"]
     return replace(p, **opt)
 
 
