@@ -14,7 +14,7 @@ def test_evaluate_initial_trajectory(cli):
     code, out, err = cli("evaluate", "--h", H75, "--json")
     assert code == 0, err
     r = json.loads(out)
-    assert set(r) == {"total_time", "jerk_integral", "objective", "constraints", "max_violation"}
+    assert set(r) == {"total_time", "jerk_integral", "objective", "constraints", "max_violation", "units"}
     assert round(r["jerk_integral"], 4) == 0.1120 and r["total_time"] == 60.0
     assert len(r["constraints"]) == 10 and r["max_violation"] == 0.0
     code, out, _ = cli("evaluate", "--h", H75, "--kt", "0")

@@ -144,6 +144,12 @@ def heartbeat(what: str, first_s: float = 3.0, every_s: float = 10.0):
         thread.join()
 
 
+def units(env) -> dict:
+    """What a result's numbers are in (every result is in degrees, millimetres and seconds, whatever the
+    task file's units), and the file's own (``units = "si"``: converted when read)."""
+    return {"angle": "deg", "length": "mm", "time": "s", "task_file": env.units}
+
+
 def to_json(data) -> str:
     """Strict JSON: a non-finite number (never expected) becomes null instead of the invalid NaN."""
     def clean(v):

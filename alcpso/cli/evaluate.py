@@ -2,7 +2,18 @@
 
 from __future__ import annotations
 
-from .common import EXIT_OK, add_env, add_objective, environment, floats, note_tolerance, problem, table, to_json
+from .common import (
+    EXIT_OK,
+    add_env,
+    add_objective,
+    environment,
+    floats,
+    note_tolerance,
+    problem,
+    table,
+    to_json,
+    units,
+)
 
 
 def add_parser(sub) -> None:
@@ -34,7 +45,7 @@ def run(args) -> int:
     if e.energy is not None:                       # the objective holds k_e E: show E beside it
         out["energy"] = float(e.energy[0])
     if args.json:
-        print(to_json(out))
+        print(to_json({**out, "units": units(env)}))
     else:
         print(f"K_T = {prob.k_t:g}, alpha = {prob.alpha:g}")
         print(f"total time     {out['total_time']:.6f} s")

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..base.errors import InputError
-from .common import EXIT_OK, add_env, environment, note_tolerance, table, to_json
+from .common import EXIT_OK, add_env, environment, note_tolerance, table, to_json, units
 
 
 def add_parser(sub) -> None:
@@ -23,7 +23,7 @@ def run(args) -> int:
     note_tolerance(env, "ik")
     times, q = path_plan_points(env)
     if args.json:
-        print(to_json({"plan_times_s": times.tolist(), "joints_deg": q.tolist()}))
+        print(to_json({"plan_times_s": times.tolist(), "joints_deg": q.tolist(), "units": units(env)}))
     else:
         head = ["joint"] + [f"p{k + 1}" for k in range(q.shape[1])]
         rows = [["t [s]"] + [f"{t:.4f}" for t in times]]

@@ -17,6 +17,7 @@ from .common import (
     plain_int,
     problem,
     to_json,
+    units,
 )
 
 # What a sampled output may hold: beyond this many values the samples, their text and rerun's copy
@@ -198,6 +199,7 @@ def run(args, env=None) -> int:
     if args.json:
         out = result.record()
         out["plan_points_deg"] = prob.waypoints.tolist()          # (joints, plan points), the final ones
+        out["units"] = units(env)
         if deviation is not None:
             out["path_deviation_mm"] = deviation.summary()
         if orientation is not None:

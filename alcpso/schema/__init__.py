@@ -87,6 +87,8 @@ class Environment:
         The overrides merged over the file, as ``alcpso.k_max=20, ...``; empty for none.
     label : str
         What messages call an environment built in memory (``from_dict(..., source=...)``).
+    units : str
+        The task file's units: ``"deg_mm"``, or ``"si"`` (converted when read; ``environment.units``).
     """
 
     waypoints: Waypoints
@@ -103,6 +105,7 @@ class Environment:
     file: str | None = None
     overrides: str = ""
     label: str = "<memory>"
+    units: str = "deg_mm"
 
     @property
     def source(self) -> str:

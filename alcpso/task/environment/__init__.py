@@ -37,6 +37,7 @@ from ...schema import (
     Waypoints,
     describe,
 )
+from . import units
 from .limits_section import read_limits
 from .path_tolerance import check_budget_used as check_budget_used
 from .path_tolerance import check_tolerance
@@ -110,6 +111,8 @@ def from_dict(raw: dict[str, Any], defaults: dict[str, Any] | None = None, sourc
         defaults = _read(default_path())
     file = str(file) if file is not None else None
     where = describe(file, overrides, source)
+    system = units.system(where, raw)
+    raw = units.from_si(where, raw)                 # the task sections in degrees and millimetres
     unknown = sorted(set(raw) - set(_TASK) - set(_SETTINGS))
     if unknown:
         raise InputError(f"{where}: unknown section [{unknown[0]}] (known: "
@@ -155,7 +158,7 @@ def from_dict(raw: dict[str, Any], defaults: dict[str, Any] | None = None, sourc
     if path is not None:
         path = check_tolerance(where, path, settings["ik"], waypoints)
     return Environment(waypoints=waypoints, limits=limits, objective=objective, robot=robot, path=path,
-                       file=file, overrides=overrides, label=source, **settings)
+                       file=file, overrides=overrides, label=source, units=system, **settings)
 
 
 # ---------------------------------------------------------------------------------------------
