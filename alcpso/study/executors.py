@@ -73,9 +73,11 @@ def executor(scheduler: Any, workers: int | None, name: str = "scheduler"):
 
     if scheduler == "local":
         n = max(1, int(workers) if workers is not None else _cores())
+        # silence_logs CRITICAL: a worker's own ERROR lines (a lost heartbeat while the cluster closes on
+        # Ctrl-C) reached the terminal in about one interruption of five; a failed run is a row anyway
         with _workers_ignore_sigint():
             cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                               dashboard_address=":0", silence_logs=logging.ERROR)
+                                               dashboard_address=":0", silence_logs=logging.CRITICAL)
         with _quiet_when_interrupted(), cluster, distributed.Client(cluster) as client:
             yield _dask_each(client), f"a LocalCluster of {n} worker process{'es' if n > 1 else ''}"
         return
