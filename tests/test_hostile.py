@@ -4,6 +4,7 @@ mistake is one line and exit 2. The concurrency cases use two real processes."""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import re
@@ -466,12 +467,15 @@ def test_ctrl_c_on_a_study_prints_one_line(tmp_path):
     p = subprocess.Popen([sys.executable, "-m", "alcpso", "study", "--env", str(ENV), "--methods", "alcpso",
                           "--kt", "0.5", "--seeds", "300", "--out", str(tmp_path / "s"), "--scheduler", "local"],
                          cwd=ROOT, stderr=subprocess.PIPE, text=True, start_new_session=True)
-    deadline = time.monotonic() + 90
-    while not (tmp_path / "s" / "runs.parquet").exists() and time.monotonic() < deadline:
-        time.sleep(0.2)
-    os.killpg(p.pid, signal.SIGINT)     # a terminal's Ctrl-C reaches the whole process group
-    err = p.communicate(timeout=60)[1]
-    others = [line for line in err.splitlines() if not line.startswith("study [")]
+    seen = []
+    for line in p.stderr:               # mid-study: a few runs done (and written), most still to run
+        seen.append(line.rstrip("\n"))
+        if line.startswith("study [5/"):
+            break
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(p.pid, signal.SIGINT)     # a terminal's Ctrl-C reaches the whole process group
+    err = "\n".join(seen) + "\n" + p.communicate(timeout=60)[1]
+    others = [line for line in err.splitlines() if line and not line.startswith("study [")]
     assert p.returncode == 130, err
     assert len(others) == 2 and others[1].startswith("study: interrupted"), "\n".join(others[:20])
 
