@@ -466,7 +466,10 @@ def test_ctrl_c_on_a_study_prints_one_line(tmp_path):
     pytest.importorskip("distributed")
     p = subprocess.Popen([sys.executable, "-m", "alcpso", "study", "--env", str(ENV), "--methods", "alcpso",
                           "--kt", "0.5", "--seeds", "300", "--out", str(tmp_path / "s"), "--scheduler", "local"],
-                         cwd=ROOT, stderr=subprocess.PIPE, text=True, start_new_session=True)
+                         cwd=ROOT, stderr=subprocess.PIPE, text=True, start_new_session=True,
+                         # as a terminal starts it: a parent that ignores SIGINT (a pytest-xdist worker in CI
+                         # did) would pass that on, and Python then never raises KeyboardInterrupt
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     seen = []
     for line in p.stderr:               # mid-study: a few runs done (and written), most still to run
         seen.append(line.rstrip("\n"))
