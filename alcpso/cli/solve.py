@@ -181,12 +181,13 @@ def run(args, env=None) -> int:
         from ..recording import record_result
 
         record_result(outputs["--rrd"], prob, result, env, rate_hz=rate)     # names --rrd
+    names = joint_names(env, prob)
     if args.trajectory_out is not None:
         from ..ros import bag, joint_trajectory
 
         writer = bag.write if bag_out else joint_trajectory.write
-        writer(outputs["--trajectory-out"], prob.trajectory(result.h), joint_names(env, prob), dyn)
-    ranges = range_verdict(prob, result, joint_names(env, prob))          # the joint ranges, as held exactly
+        writer(outputs["--trajectory-out"], prob.trajectory(result.h), names, dyn)
+    ranges = range_verdict(prob, result, names)          # the joint ranges, as held exactly
     deviation = orientation = None
     if refined is not None:
         deviation, orientation = refined.deviation, refined.orientation

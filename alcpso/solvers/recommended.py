@@ -74,6 +74,8 @@ def distinct_best(H: np.ndarray, key: np.ndarray, count: int, distinct: float) -
 def hull_bound(problem: TimeJerkProblem, h: np.ndarray, within: float = 0.01) -> bool:
     """Whether a family whose NLP rows are only a sufficient hull (``Family.sparse_exact``: the joint
     ranges) is within ``within`` of its limit's scale at h, so that the exact SLSQP rows may gain."""
+    if all(family.sparse_exact for family in problem.families):
+        return False                     # no hull: not one more evaluation per large-scale answer
     g, at = problem.evaluate(h).g[0], 0
     for family in problem.families:
         cols = family.columns(problem)
