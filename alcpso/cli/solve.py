@@ -71,12 +71,17 @@ def write_csv(out, trajectory, rate_hz: float, limits, dynamics=None):
 
 
 def peak_torques(dynamics, trajectory):
-    """Peak |τ| per joint over the trajectory sampled at 1 kHz, N m."""
+    """Peak |τ| (N m) and peak |Δτ| / Δt (N m/s) per joint over the trajectory sampled at 1 kHz."""
     import numpy as np
 
     from ..models.dynamics import along
 
-    return np.abs(along(dynamics, trajectory.sample(1000.0)[1])).max(axis=0)
+    t, samples = trajectory.sample(1000.0)
+    tau = along(dynamics, samples)
+    dt = np.diff(t)
+    ok = dt > 1e-9
+    rate = (np.abs(np.diff(tau, axis=0))[ok] / dt[ok, None]).max(axis=0) if ok.any() else np.zeros(tau.shape[1])
+    return np.abs(tau).max(axis=0), rate
 
 
 def joint_names(env, problem) -> list[str]:
@@ -212,7 +217,8 @@ def run(args, env=None) -> int:
             out["deviation_met"] = refined.met
             out["refinement"] = [r.record() for r in refined.rounds]
         if dyn is not None:
-            out["peak_torque_nm"] = peak_torques(dyn, prob.trajectory(result.h)).tolist()
+            peak, peak_rate = peak_torques(dyn, prob.trajectory(result.h))
+            out["peak_torque_nm"], out["peak_torque_rate_nm_s"] = peak.tolist(), peak_rate.tolist()
         if ranges is not None:
             out["joint_ranges"] = {k: ranges[k] for k in ("met", "worst_joint", "outside_deg")}
         if csv_check is not None:
@@ -228,8 +234,9 @@ def run(args, env=None) -> int:
               f"{result.wall_s:.3f} s", file=report)
         print(result.message, file=report)
         if dyn is not None:
-            peak = peak_torques(dyn, prob.trajectory(result.h))
-            print("peak torque " + ", ".join(f"{v:.4g}" for v in peak) + " N m (1 kHz samples)"
+            peak, peak_rate = peak_torques(dyn, prob.trajectory(result.h))
+            print("peak torque " + ", ".join(f"{v:.4g}" for v in peak) + " N m, its rate "
+                  + ", ".join(f"{v:.4g}" for v in peak_rate) + " N m/s (1 kHz samples)"
                   + (f", energy {result.energy:.6g} N^2 m^2 s" if result.energy is not None else ""), file=report)
         if deviation is not None:
             print(f"path deviation max {deviation.max_mm:.4g} mm (t = {deviation.t_max_s:.4g} s, between plan "

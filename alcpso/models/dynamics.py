@@ -81,7 +81,8 @@ class ArmDynamics:
         """Pickled without the pinocchio module (a process pool's workers import it again)."""
         state = self.__dict__.copy()
         state["_pin"] = None
-        state.pop("_torque_jacobian", None)       # a casadi Function, made again where it is needed
+        for key in ("_torque_jacobian", "_rate_jacobian", "_rate_maps"):    # casadi Functions, made again
+            state.pop(key, None)
         return state
 
     def __setstate__(self, state):

@@ -65,8 +65,8 @@ class LimitCheck:
 
 
 def check_samples(t, samples, limits: Limits) -> LimitCheck:
-    """Peaks of sampled |v|, |a|, |jerk| (and |torque|, when sampled and limited, and the position, when
-    the joints have ranges) against the limits.
+    """Peaks of sampled |v|, |a|, |jerk| (and |torque| and its rate, when sampled and limited, and the
+    position, when the joints have ranges) against the limits.
 
     The jerk peak is the larger of the sampled jerk and the acceleration's change between consecutive
     samples over their spacing: the jerk a controller running at this rate sees, which also catches a
@@ -110,6 +110,12 @@ def check_samples(t, samples, limits: Limits) -> LimitCheck:
     if "torque" in samples and getattr(limits, "torque_nm", None) is not None:
         peak["torque"] = np.abs(np.asarray(samples["torque"], float)).max(axis=0)
         ratio["torque"] = peak["torque"] / np.asarray(limits.torque_nm, float)
+    if "torque" in samples and getattr(limits, "torque_rate_nm_s", None) is not None and len(t) > 1:
+        # the torque's change between samples over their spacing, as the jerk's above: what a drive sees
+        ok = dt > 1e-9
+        step = np.abs(np.diff(np.asarray(samples["torque"], float), axis=0))[ok] / dt[ok, None]
+        peak["torque_rate"] = step.max(axis=0) if ok.any() else np.zeros(step.shape[1])
+        ratio["torque_rate"] = peak["torque_rate"] / np.asarray(limits.torque_rate_nm_s, float)
     if "position" in samples and getattr(limits, "position_deg", None) is not None:
         # the joint ranges: |q - middle| over half the range (above 1 is outside); an open side is not a bound
         lo, hi = np.asarray(limits.position_deg, float).T

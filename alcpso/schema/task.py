@@ -228,6 +228,9 @@ class Limits:
     position_deg : tuple of (float, float) or None
         Range (lower, upper) of each joint, degrees; ±inf for a side without a bound (a continuous
         joint). None: no ranges. A URDF arm's ranges are its revolute joints' ``<limit lower upper>``.
+    torque_rate_nm_s : tuple of float or None
+        Limit on the rate of change of each joint's torque, N m/s, for a URDF arm with inertias (None:
+        no such limit).
     """
 
     velocity_deg_s: tuple[float, ...]
@@ -236,6 +239,7 @@ class Limits:
     total_time_s: float
     torque_nm: tuple[float, ...] | None = None
     position_deg: tuple[tuple[float, float], ...] | None = None
+    torque_rate_nm_s: tuple[float, ...] | None = None
 
     @property
     def bounded_joints(self) -> tuple[int, ...]:

@@ -135,11 +135,12 @@ class TimeJerkProblem:
                              f"waypoints have {w.shape[0]}")
         if not (np.isfinite(self.k_e) and 0.0 <= self.k_e <= MAX_MAGNITUDE):
             raise InputError(f"k_e must be a number in [0, {MAX_MAGNITUDE:g}], got {self.k_e!r}")
-        torque = self.limits.torque_nm
-        if (torque is not None or self.k_e > 0) and self.dynamics is None:
-            raise InputError("torque_nm and k_e need the robot's dynamics (a URDF arm with inertias)")
-        if torque is not None and len(torque) != w.shape[0]:
-            raise InputError(f"torque_nm has {len(torque)} values, waypoints have {w.shape[0]} joints")
+        torque, rate = self.limits.torque_nm, self.limits.torque_rate_nm_s
+        if (torque is not None or rate is not None or self.k_e > 0) and self.dynamics is None:
+            raise InputError("torque_nm, torque_rate_nm_s and k_e need the robot's dynamics (a URDF arm with inertias)")
+        for key, values in (("torque_nm", torque), ("torque_rate_nm_s", rate)):
+            if values is not None and len(values) != w.shape[0]:
+                raise InputError(f"{key} has {len(values)} values, waypoints have {w.shape[0]} joints")
         if self.limits.position_deg is not None:
             ranges = np.asarray(self.limits.position_deg, float)
             if ranges.shape != (w.shape[0], 2):
@@ -170,7 +171,7 @@ class TimeJerkProblem:
         from .waypoints import plan_points  # here, so that `import alcpso` does not load scipy
 
         dyn = None
-        if env.limits.torque_nm is not None or env.objective.k_e > 0:
+        if env.limits.torque_nm is not None or env.limits.torque_rate_nm_s is not None or env.objective.k_e > 0:
             from ..models.dynamics import from_environment as dynamics_of
 
             dyn = dynamics_of(env.robot)

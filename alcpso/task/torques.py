@@ -158,7 +158,43 @@ def peaks(dynamics, knots, H, tau, end_deg, limit) -> np.ndarray:
     P, n, S, N = tau.shape
     tail = np.broadcast_to(dynamics.static(np.asarray(end_deg, float)), (P, 1, N))
     ends = np.concatenate([tau[:, 1:, :1, :].reshape(P, n - 1, N), tail], axis=1)[:, :, None, :]
-    ext = np.concatenate([tau, ends], axis=2)                                 # (P, n, S + 1, N)
+    return _vouch(np.concatenate([tau, ends], axis=2), limit, H, S,
+                  lambda pos, vel, acc, jerk: dynamics.torques(pos, vel, acc), knots)
+
+
+def rates(dynamics, knots, H, S: int) -> np.ndarray:
+    """(P, n, S + 1, N) the torque rate dτ/dt = ∂τ/∂q q̇ + ∂τ/∂q̇ q̈ + ∂τ/∂q̈ q⃛ (N m/s) at u = k / S,
+    k = 0 .. S, of every interval, each interval's own end included: the jerk, and so the rate, jumps
+    at the knots."""
+    P, n = H.shape
+    u = np.arange(S + 1) / S
+    pos, vel, acc = (_rows(x) for x in _spline_samples(knots.q, knots.M, H, u))
+    jerk = np.broadcast_to(_rows(_jerks(knots.M, H)[..., None]), pos.shape)
+    return _rate(dynamics, pos, vel, acc, jerk).reshape(pos.shape)
+
+
+def rate_peaks(dynamics, knots, H, rate, limit) -> np.ndarray:
+    """(P, n, N) a bound on |dτ/dt| over every interval from its samples (``rates``), as ``peaks``."""
+    return _vouch(rate, limit, H, rate.shape[2] - 1, lambda *y: _rate(dynamics, *y), knots)
+
+
+def _jerks(M, H):
+    """(P, N, n) the spline's jerk on each interval."""
+    return (M[..., 1:] - M[..., :-1]) / H[:, None, :]
+
+
+def _rate(dynamics, pos, vel, acc, jerk):
+    """dτ/dt (..., N) at joint values (..., N) and their jerk."""
+    N = pos.shape[-1]
+    flat = [np.reshape(x, (-1, N)) for x in (pos, vel, acc, jerk)]
+    _, Jq, Jv, Ja = dynamics.derivatives(*flat[:3])
+    out = sum(np.einsum("kab,kb->ka", Jx, x) for Jx, x in zip((Jq, Jv, Ja), flat[1:]))
+    return out.reshape(np.shape(pos))
+
+
+def _vouch(ext, limit, H, S: int, values, knots) -> np.ndarray:
+    """The bound of ``peaks`` on samples ``ext`` (P, n, S + 1, N) spaced h / S apart, both ends of each
+    interval included; ``values(pos, vel, acc, jerk)`` samples the function again where it must."""
     sampled = np.abs(ext).max(axis=2)
     bound = sampled + np.abs(np.diff(ext, 2, axis=2)).max(axis=2) / 8.0
     limit = np.asarray(limit, float)
@@ -171,14 +207,14 @@ def peaks(dynamics, knots, H, tau, end_deg, limit) -> np.ndarray:
         h = H[rows, cols]
         counts = (np.full(h.shape, REFINE * S) if density == "refine"
                   else np.maximum(np.ceil(h * RATE_HZ).astype(int), 8)) + 1
-        top, again = _dense_peaks(dynamics, knots, H, rows, cols, counts)
+        top, again = _dense_peaks(values, knots, H, rows, cols, counts)
         bound[rows, cols] = top
         unsure[:] = False
         unsure[rows, cols] = ((again <= limit) & (top > limit)).any(axis=-1)
     return bound
 
 
-def _dense_peaks(dynamics, knots, H, rows, cols, counts):
+def _dense_peaks(values, knots, H, rows, cols, counts):
     """The bound of ``peaks`` and the samples' maximum, (len(rows), N) each, on the intervals (rows, cols),
     each sampled at ``counts`` points (both ends included)."""
     h = H[rows, cols]
@@ -193,9 +229,10 @@ def _dense_peaks(dynamics, knots, H, rows, cols, counts):
         u = np.linspace(0.0, 1.0, counts[pick].max())
         r, c = rows[pick], cols[pick]
         ends = np.stack([c, c + 1], axis=-1)[:, None, :]                    # (k, 1, 2): the two knots
-        pos, vel, acc = _spline_samples(np.take_along_axis(q[r], ends, axis=2), np.take_along_axis(M[r], ends, axis=2),
-                                        h[pick][:, None], u)                # (k, N, 1, K)
-        t = dynamics.torques(*(np.moveaxis(x[:, :, 0], 1, 2) for x in (pos, vel, acc)))    # (k, K, N)
+        qk, Mk = np.take_along_axis(q[r], ends, axis=2), np.take_along_axis(M[r], ends, axis=2)
+        pos, vel, acc = _spline_samples(qk, Mk, h[pick][:, None], u)        # (k, N, 1, K)
+        jerk = np.broadcast_to(_jerks(Mk, h[pick][:, None])[..., None], pos.shape)
+        t = values(*(np.moveaxis(x[:, :, 0], 1, 2) for x in (pos, vel, acc, jerk)))    # (k, K, N)
         sampled[pick] = np.abs(t).max(axis=1)
         top[pick] = sampled[pick] + np.abs(np.diff(t, 2, axis=1)).max(axis=1) / 8.0
         at += size

@@ -5,7 +5,8 @@ per joint, and MoveIt's ``joint_limits.yaml`` (``max_velocity``, ``max_accelerat
 with its ``has_*_limits`` switch), which ``[robot] joint_limits`` names. With a URDF ``[robot]``, a key
 left out of ``[limits]`` (or given as ``"robot"``) is read from them: joint_limits.yaml where it has
 the limit, else the URDF (velocity and effort only), converted exactly to the key's unit. Torque limits
-stay opt-in (``torque_nm = "robot"``): they need the arm's inertias, which a kinematic URDF lacks.
+stay opt-in (``torque_nm = "robot"``): they need the arm's inertias, which a kinematic URDF lacks. So
+does ``torque_rate_nm_s``, which neither file states (a drive's datasheet does: Franka's 1000 N m/s).
 
 Joint ranges (``position_deg``, a [lower, upper] pair per joint) come the same way: joint_limits.yaml's
 ``min_position`` / ``max_position`` where ``has_position_limits`` is true, else the URDF's revolute
@@ -33,7 +34,8 @@ MAX_YAML_JOINTS = 1000
 def read_limits(where: str, t: dict[str, Any], joints: int, robot: Robot | None) -> Limits:
     """The validated section; every message names the file, the section and the key."""
     urdf = robot is not None and robot.model == "urdf"
-    need(where, "limits", t, Limits, optional=("torque_nm", "position_deg") + (tuple(SOURCES) if urdf else ()))
+    need(where, "limits", t, Limits, optional=("torque_nm", "position_deg", "torque_rate_nm_s")
+         + (tuple(SOURCES) if urdf else ()))
     files: dict[str, Any] = {}
 
     def per_joint(key: str) -> tuple[float, ...]:
@@ -46,13 +48,19 @@ def read_limits(where: str, t: dict[str, Any], joints: int, robot: Robot | None)
             return vector(where, "limits", key, v, length=joints, positive=True)
         return (number(where, "limits", key, v, positive=True),) * joints
 
-    torque = None
-    if "torque_nm" in t:
-        if not urdf:
+    torque = rate = None
+    for key in ("torque_nm", "torque_rate_nm_s"):
+        if key in t and not urdf:
             what = "a joint-space task" if robot is None else f"a {robot.model} arm"
-            raise InputError(f"{where}: [limits] torque_nm needs a [robot] with inertias (model = \"urdf\"); "
+            raise InputError(f"{where}: [limits] {key} needs a [robot] with inertias (model = \"urdf\"); "
                              f"{what} has none")
+    if "torque_nm" in t:
         torque = per_joint("torque_nm")
+    if "torque_rate_nm_s" in t:
+        if t["torque_rate_nm_s"] == FROM_ROBOT:
+            raise InputError(f"{where}: [limits] torque_rate_nm_s: neither a URDF nor joint_limits.yaml states "
+                             "it; give the drives' limit in N m/s (a number or one per joint)")
+        rate = per_joint("torque_rate_nm_s")
     position = None
     if "position_deg" in t and t["position_deg"] != FROM_ROBOT:
         position = ranges(where, t["position_deg"], joints)
@@ -61,7 +69,7 @@ def read_limits(where: str, t: dict[str, Any], joints: int, robot: Robot | None)
     elif "position_deg" in t:
         raise InputError(f"{where}: [limits] position_deg = \"robot\" needs a [robot] with model = \"urdf\"")
     return Limits(per_joint("velocity_deg_s"), per_joint("acceleration_deg_s2"), per_joint("jerk_deg_s3"),
-                  total_time(where, t["total_time_s"]), torque, position)
+                  total_time(where, t["total_time_s"]), torque, position, rate)
 
 
 def ranges(where: str, value: Any, joints: int) -> tuple[tuple[float, float], ...]:

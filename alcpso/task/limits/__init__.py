@@ -1,8 +1,8 @@
 """The limit families of the time-jerk problem: each family is defined once, here, for every solver path.
 
-A family (velocity, acceleration, jerk, total time, joint position, torque, the energy term) is one class that gives,
-from one place, what each algorithm asks of it, as a constraint kind is one class in toppra's
-``constraint/`` package:
+A family (velocity, acceleration, jerk, total time, joint position, torque, torque rate, the energy term)
+is one class that gives, from one place, what each algorithm asks of it, as a constraint kind is one
+class in toppra's ``constraint/`` package:
 
 - ``check(batch)``: its exact columns of g (P, m), <= 0 feasible, in its own unit, for
   ``TimeJerkProblem.evaluate``; ``objective(batch)``, its term of f, if it has one;
@@ -186,6 +186,13 @@ class Batch:
         tangents = (self.dq, self.dMd) if self.jacobian else None
         return torques.sample(p.dynamics, self.knots, self.H, p.waypoints[:, -1], tangents)
 
+    @cached_property
+    def torque_rates(self) -> np.ndarray:
+        """dτ/dt at the samples of ``torques.rates``, (P, n, S + 1, N) N m/s."""
+        from .. import torques
+
+        return torques.rates(self.problem.dynamics, self.knots, self.H, torques.points(self.n))
+
 
 def unit_rows(x: np.ndarray, dx: np.ndarray | None):
     """Rows 1 - x^2 >= 0 (both signs of |x| <= 1 in one smooth row) and their Jacobian from dx."""
@@ -203,9 +210,11 @@ def families(problem) -> list[Family]:
 
         out.append(Position(problem))
     if problem.dynamics is not None:
-        from .dynamic import Energy, Torque
+        from .dynamic import Energy, Torque, TorqueRate
 
         if problem.limits.torque_nm is not None:
             out.append(Torque())
+        if problem.limits.torque_rate_nm_s is not None:
+            out.append(TorqueRate())
         out.append(Energy())
     return out
