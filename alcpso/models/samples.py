@@ -8,11 +8,14 @@ and the peers' trajectories of :mod:`alcpso.peers.controllers`, all sampled on t
 
 from __future__ import annotations
 
+import csv
+import re
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..base.errors import InputError
 from ..base.outputs import atomic_path
 
 if TYPE_CHECKING:
@@ -154,38 +157,128 @@ def check_trajectory(trajectory, limits: Limits, rate_hz: float = 1000.0) -> Lim
 
 
 CSV_NAMES = (("q", "position"), ("v", "velocity"), ("a", "acceleration"), ("jerk", "jerk"))
+NUMBER = re.compile(r"[0-9]+")
+FORBIDDEN = (",", '"', "\n", "\r")      # the header is written unquoted: these would split or break it
 
 
-def write_csv(target, trajectory, rate_hz: float, dynamics=None) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-    """The trajectory sampled at ``rate_hz``, written whole: columns t, q1, v1, a1, jerk1, q2, ...
+def column(kind: str, joint: str) -> str:
+    """A column of the controller's file: ``q3`` for a joint named by its number, ``q_panda_joint3`` else,
+    so that a name never runs into its kind."""
+    return f"{kind}{joint}" if NUMBER.fullmatch(joint) else f"{kind}_{joint}"
 
-    With ``dynamics`` (an :class:`alcpso.models.dynamics.ArmDynamics`), the joint torques follow as tau1 ..
-    tauN (N m), and the samples returned hold them as ``torque``. Returns the samples written, so a
-    caller can check them against the limits.
+
+def check_joint_names(joint_names, joints: int | None = None) -> list[str]:
+    """The names of a file's joints, refused (InputError, one line) when their header would not read back
+    as the same joints: a wrong count, a duplicate, an empty name or one with a comma, quote or newline."""
+    names = list(joint_names)
+    if joints is not None and len(names) != joints:
+        raise InputError(f"joint names: {len(names)} names for {joints} joints ({', '.join(map(repr, names))})")
+    for name in names:
+        if not isinstance(name, str) or not name:
+            raise InputError(f"joint names: {name!r} is not a joint name (a non-empty string)")
+        if any(c in name for c in FORBIDDEN):
+            raise InputError(f"joint names: {name!r} holds a comma, quote or newline, which the CSV header "
+                             "cannot hold")
+        if names.count(name) > 1:
+            raise InputError(f"joint names: {name!r} names two joints")
+    return names
+
+
+def write_csv(target, trajectory, rate_hz: float, dynamics=None,
+              joint_names=None) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """The trajectory sampled at ``rate_hz``, written whole: columns t, then q, v, a, jerk per joint.
+
+    A column is its kind and its joint's name (``joint_names``, e.g. a URDF's: ``q_panda_joint1``), so
+    that a controller's engineer can tell which joint it drives; a joint without a name (``joint_names``
+    None: a planar or DH arm) is named by its number (``q1``), as the file always was. With ``dynamics``
+    (an :class:`alcpso.models.dynamics.ArmDynamics`), the joint torques follow as tau columns (N m), and
+    the samples returned hold them as ``torque``. Returns the samples written, so a caller can check them
+    against the limits.
     """
+    names = None if joint_names is None else check_joint_names(joint_names)     # before sampling
     t, samples = trajectory.sample(rate_hz)
     joints = samples["position"].shape[1]
+    names = [str(j + 1) for j in range(joints)] if names is None else check_joint_names(names, joints)
     columns = {"t": t}
-    for j in range(joints):
-        for name, key in CSV_NAMES:
-            columns[f"{name}{j + 1}"] = samples[key][:, j]
+    for j, joint in enumerate(names):
+        for kind, key in CSV_NAMES:
+            columns[column(kind, joint)] = samples[key][:, j]
     if dynamics is not None:
         from .dynamics import along
 
         samples = {**samples, "torque": along(dynamics, samples)}
-        for j in range(joints):
-            columns[f"tau{j + 1}"] = samples["torque"][:, j]
+        for j, joint in enumerate(names):
+            columns[column("tau", joint)] = samples["torque"][:, j]
     data = np.column_stack(list(columns.values()))
     with atomic_path(target) as tmp:
-        np.savetxt(tmp, data, delimiter=",", header=",".join(columns), comments="", fmt="%.12g")
+        np.savetxt(tmp, data, delimiter=",", header=",".join(columns), comments="", fmt="%.12g",
+                   encoding="utf-8")
     return t, samples
 
 
+def _joint_of(kind: str, col: str) -> str | None:
+    """The joint a column names if it is of ``kind`` (``q3`` -> ``3``, ``q_elbow`` -> ``elbow``), else None."""
+    if col.startswith(kind + "_") and len(col) > len(kind) + 1:
+        return col[len(kind) + 1:]
+    rest = col[len(kind):] if col.startswith(kind) else ""
+    return rest if NUMBER.fullmatch(rest) else None
+
+
+def _joints(path, header: list[str]) -> list[str]:
+    """The joints a file's header names, in order; InputError naming the file and the first column that
+    is not where the layout of ``write_csv`` puts it."""
+    def bad(i: int, expected: str) -> InputError:
+        found = repr(header[i]) if i < len(header) else "missing"
+        return InputError(f"{path}: column {i + 1} is {found}, not {expected}: not a file of alcpso solve --csv "
+                          "(t, then q, v, a, jerk per joint, then tau per joint)")
+
+    if not header or header[0] != "t":
+        raise bad(0, "'t'")
+    joints, i = [], 1
+    while i < len(header) and (joint := _joint_of("q", header[i])) is not None:
+        if joint in joints:
+            raise bad(i, f"a joint's first column (joint {joint!r} came before)")
+        for k, (kind, _) in enumerate(CSV_NAMES[1:], 1):
+            if i + k >= len(header) or _joint_of(kind, header[i + k]) != joint:
+                raise bad(i + k, repr(column(kind, joint)))
+        joints.append(joint)
+        i += len(CSV_NAMES)
+    if not joints:
+        raise bad(1, "a joint's q column ('q1' or 'q_<joint name>')")
+    if i < len(header):                 # the torques: one per joint, in the same order
+        for k, joint in enumerate(joints):
+            if i + k >= len(header) or _joint_of("tau", header[i + k]) != joint:
+                raise bad(i + k, repr(column("tau", joint)) + (" or a next joint's q column" if k == 0 else ""))
+        if i + len(joints) < len(header):
+            raise bad(i + len(joints), "the end of the header")
+    return joints
+
+
+def _read_header(path) -> list[str]:
+    with open(path, newline="", encoding="utf-8") as f:
+        return next(csv.reader(f), [])
+
+
+def csv_joint_names(path) -> list[str] | None:
+    """The joint names of a file of ``write_csv``, as its ``joint_names`` (so that the file can be
+    written again the same): None for joints named by their numbers in order (``q1``, ``q2``, ...)."""
+    joints = _joints(path, _read_header(path))
+    return None if joints == [str(j + 1) for j in range(len(joints))] else joints
+
+
 def read_csv(path) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-    """A file of ``write_csv`` (or ``alcpso solve --csv``) back as times and samples."""
+    """A file of ``write_csv`` (or ``alcpso solve --csv``) back as times and samples: ``position``,
+    ``velocity``, ``acceleration``, ``jerk``, each (samples, joints), the joints in the file's order
+    (their names: :func:`csv_joint_names`)."""
     import pandas as pd
 
-    df = pd.read_csv(path)
-    joints = sum(1 for c in df.columns if c.startswith("q"))
-    return df["t"].to_numpy(), {key: df[[f"{name}{j + 1}" for j in range(joints)]].to_numpy()
-                                for name, key in CSV_NAMES}
+    header = _read_header(path)
+    joints = len(_joints(path, header))
+    try:
+        data = pd.read_csv(path, header=None, skiprows=1, dtype=float).to_numpy()
+    except ValueError as e:         # pandas' EmptyDataError and an unreadable number are ValueErrors
+        raise InputError(f"{path}: its samples cannot be read ({e})") from None
+    if data.shape[1] != len(header):
+        raise InputError(f"{path}: rows of {data.shape[1]} values under a header of {len(header)} columns")
+    return data[:, 0], {key: data[:, 1 + k:1 + len(CSV_NAMES) * joints:len(CSV_NAMES)]
+                        for k, (_, key) in enumerate(CSV_NAMES)}
