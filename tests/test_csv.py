@@ -4,6 +4,8 @@ header (``q1``) bit for bit; ``read_csv`` reads both back, and a header it canno
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -15,7 +17,35 @@ from alcpso.task import environment
 from alcpso.task.problem import TimeJerkProblem
 from tests.conftest import MINIMAL, write
 
+# the Panda's movable joints from panda_link0 to panda_link8, base first, as its URDF names them
+PANDA = [f"panda_joint{j}" for j in range(1, 8)]
+PANDA_START = [0.0, -6.08, 0.0, -130.49, 0.0, 124.41, 45.0]
 KINDS = ("q", "v", "a", "jerk")
+
+
+def panda_task(folder):
+    """Two plan points of the Panda with inertias, 10 degrees apart on every joint: a solve of a second."""
+    urdf = resources.data("robots", "panda_inertial.urdf")
+    table = [[s, s + 10.0] for s in PANDA_START]
+    return write(folder, f"""
+        [robot]
+        model = "urdf"
+        urdf = "{urdf}"
+        base_link = "panda_link0"
+        tip_link = "panda_link8"
+        start_deg = {PANDA_START}
+        [waypoints]
+        source = "table"
+        joints_deg = {table}
+        [limits]
+        velocity_deg_s = 90.0
+        acceleration_deg_s2 = 360.0
+        jerk_deg_s3 = 1800.0
+        total_time_s = 60.0
+        [objective]
+        alpha = 100.0
+        k_t = [1.0]
+        """)
 
 
 def solve(capsys, *argv):
@@ -26,6 +56,41 @@ def solve(capsys, *argv):
 
 def header(path) -> str:
     return path.read_text().split("\n", 1)[0]
+
+
+def test_a_urdf_arms_columns_are_its_joints_and_read_back(tmp_path, capsys):
+    """solve --csv on the Panda: every column named by its URDF joint, in the chain's order, the torques
+    last; read_csv gives back the trajectory's own samples (to the file's 12 digits) and the names."""
+    pytest.importorskip("pinocchio")
+    task, out = panda_task(tmp_path), tmp_path / "panda.csv"
+    code, stdout, err = solve(capsys, "--env", task, "--kt", "1", "--json", "--csv", out, "--rate", "200")
+    assert code == 0, err
+    assert header(out) == ",".join(["t", *(f"{k}_{n}" for n in PANDA for k in KINDS), *(f"tau_{n}" for n in PANDA)])
+    t, read = samples.read_csv(out)
+    assert samples.csv_joint_names(out) == PANDA
+    env = environment.load(task)
+    expected_t, expected = TimeJerkProblem.from_environment(env).trajectory(
+        np.array(json.loads(stdout)["h"])).sample(200.0)
+    np.testing.assert_allclose(t, expected_t, rtol=1e-11, atol=1e-12)
+    assert set(read) == {"position", "velocity", "acceleration", "jerk"}
+    for key, values in read.items():
+        assert values.shape == (t.size, 7)
+        scale = np.abs(expected[key]).max()
+        np.testing.assert_allclose(values, expected[key], rtol=1e-11, atol=1e-11 * scale, err_msg=key)
+
+
+def test_a_urdf_name_the_header_cannot_hold_is_refused_before_the_solve(tmp_path, capsys):
+    pytest.importorskip("pinocchio")
+    urdf = resources.data("robots", "panda_inertial.urdf").read_text().replace("panda_joint3", "panda,joint3")
+    (tmp_path / "comma.urdf").write_text(urdf)
+    task = panda_task(tmp_path)
+    task.write_text(task.read_text().replace(str(resources.data("robots", "panda_inertial.urdf")),
+                                             str(tmp_path / "comma.urdf")))
+    out = tmp_path / "x.csv"
+    code, stdout, err = solve(capsys, "--env", task, "--csv", out)
+    assert code == 2 and stdout == "" and not out.exists()
+    assert err.strip().splitlines() == ["alcpso: error: --csv: the URDF's joint names: 'panda,joint3' holds a "
+                                        "comma, quote or newline, which the CSV header cannot hold"]
 
 
 def test_a_numbered_arms_header_is_unchanged(tmp_path, capsys):

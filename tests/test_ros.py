@@ -191,6 +191,9 @@ def test_retime_of_a_joint_path_holds_every_limit_at_1khz(ur5, tmp_path):
     np.testing.assert_allclose(np.array(r["plan_points_deg"]),
                                np.rad2deg([p["positions"] for p in msg["points"]]).T, rtol=1e-15, atol=1e-12)
     assert r["feasible"] and r["csv_check"]["worst_ratio"] <= 1 + 1e-9
+    header = (tmp_path / "t.csv").read_text().split("\n", 1)[0].split(",")      # the path's joints name the columns
+    assert header == ["t", *(f"{k}_{n}" for n in UR5_JOINTS for k in ("q", "v", "a", "jerk")),
+                      *(f"tau_{n}" for n in UR5_JOINTS)]
     assert r["total_time"] <= solved["total_time"] + 1e-9
     csv_path = tmp_path / "path.csv"
     rows = [",".join(UR5_JOINTS)] + [",".join(repr(x) for x in p["positions"]) for p in msg["points"]]

@@ -38,7 +38,8 @@ def add_parser(sub) -> None:
     p.add_argument("--method", choices=METHODS, default=DEFAULT_METHOD, help=f"default: {DEFAULT_METHOD}")
     p.add_argument("--seed", type=plain_int, help="seed of every random choice")
     p.add_argument("--json", action="store_true", help="print JSON instead of a summary")
-    p.add_argument("--csv", metavar="OUT", help="write the sampled trajectory ('-': standard output)")
+    p.add_argument("--csv", metavar="OUT", help="write the sampled trajectory: t, then per joint "
+                   "q_<joint>, v_<joint>, a_<joint>, jerk_<joint> ('-': standard output)")
     p.add_argument("--rrd", metavar="OUT", help="write a rerun recording of the trajectory and the arm")
     p.add_argument("--trajectory-out", metavar="OUT.yaml|OUT.mcap",
                    help="write the timed path as a JointTrajectory (YAML, or a ROS 2 bag for ros2 bag play)")

@@ -35,7 +35,7 @@ def add_parser(sub) -> None:
                    "alcpso: the paper's algorithm")
     p.add_argument("--seed", type=plain_int, help="seed of every random choice (default: [seeds] default)")
     p.add_argument("--csv", metavar="OUT", help="write the sampled trajectory: t, q1, v1, a1, jerk1, ... "
-                   "('-': standard output)")
+                   "(a URDF arm's columns named by its joints: q_<joint>, v_<joint>, ...; '-': standard output)")
     p.add_argument("--rrd", metavar="OUT", help="write a rerun recording of the trajectory and the arm "
                    "(open it with: rerun OUT)")
     p.add_argument("--trajectory-out", metavar="OUT.yaml|OUT.mcap",
@@ -62,12 +62,28 @@ def check_samples(problem, rate_hz: float) -> None:
                          f"{1 + 4 * problem.joints} values, too many to hold in memory; use --rate <= {most:.3g}")
 
 
-def write_csv(out, trajectory, rate_hz: float, limits, dynamics=None):
-    """Write the controller's file and check every sample written against every limit."""
+def write_csv(out, trajectory, rate_hz: float, limits, dynamics=None, names=None):
+    """Write the controller's file, its columns named by ``names`` (None: by number), and check every sample
+    written against every limit."""
     from ..models.samples import check_samples, write_csv
 
-    t, samples = write_csv(out, trajectory, rate_hz, dynamics)
+    t, samples = write_csv(out, trajectory, rate_hz, dynamics, names)
     return check_samples(t, samples, limits)
+
+
+def csv_names(env, joints: int) -> list[str] | None:
+    """The URDF's joint names for --csv's columns (None for an arm without names: q1, v1, ...), checked
+    before the solve so that a name the header cannot hold costs no solve."""
+    from ..models.robot import joint_names
+    from ..models.samples import check_joint_names
+
+    names = joint_names(env.robot)
+    if names is not None:
+        try:
+            check_joint_names(names, joints)
+        except InputError as e:
+            raise InputError(f"--csv: the URDF's {e}") from None
+    return names
 
 
 def peak_torques(dynamics, trajectory):
@@ -81,11 +97,9 @@ def peak_torques(dynamics, trajectory):
 
 def joint_names(env, problem) -> list[str]:
     """The URDF's names of the chain's joints; q1, q2, ... for an arm without them."""
-    if env.robot is not None and env.robot.model == "urdf":
-        from ..models.urdf import urdf_chain
+    from ..models.robot import joint_names
 
-        return urdf_chain(env.robot.urdf, env.robot.base_link, env.robot.tip_link)
-    return [f"q{j + 1}" for j in range(problem.joints)]
+    return joint_names(env.robot) or [f"q{j + 1}" for j in range(problem.joints)]
 
 
 def range_verdict(problem, result, names) -> dict | None:
@@ -159,6 +173,7 @@ def run(args, env=None) -> int:
                                  "(mcap-ros2-support); a .yaml needs nothing")
     if outputs:
         check_samples(prob, rate)
+    csv_joints = csv_names(env, prob.joints) if args.csv is not None else None
     report = sys.stderr if STDOUT in (args.csv, args.rrd, args.trajectory_out) else sys.stdout
     from ..models.dynamics import maybe
 
@@ -176,7 +191,8 @@ def run(args, env=None) -> int:
     dyn = maybe(env.robot, prob.dynamics)           # torques in every output, when the arm has inertias
     csv_check = None
     if args.csv is not None:
-        csv_check = write_csv(outputs["--csv"], prob.trajectory(result.h), rate, env.limits, dyn)   # names --csv
+        csv_check = write_csv(outputs["--csv"], prob.trajectory(result.h), rate, env.limits, dyn,   # names --csv
+                              csv_joints)
     if args.rrd is not None:          # rerun is imported only here
         from ..recording import record_result
 

@@ -217,3 +217,13 @@ def from_environment(robot: schema.Robot):
     if robot.model == "urdf":
         return URDFArm.from_environment(robot)
     raise InputError(f"[robot] model must be planar, dh or urdf, got {robot.model!r}")
+
+
+def joint_names(robot: schema.Robot | None) -> list[str] | None:
+    """The URDF chain's joint names, base first, which a controller knows its joints by; None for an arm
+    without names (planar, DH, or no ``[robot]``), whose joints go by their numbers."""
+    if robot is None or robot.model != "urdf":
+        return None
+    from .urdf import urdf_chain
+
+    return urdf_chain(robot.urdf, robot.base_link, robot.tip_link)
