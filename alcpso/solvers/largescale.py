@@ -33,6 +33,7 @@ import numpy as np
 from ..base.memory import check_bytes
 from ..base.progress import reporter
 from ..schema import MIN_H
+from ..task.limits import covered, sampled_peak
 from ..task.problem import TimeJerkProblem
 from .nlp import Nlp, Unsupported
 from .result import STRICT
@@ -44,6 +45,7 @@ BASE_BYTES = 200e6             # the interpreter, numpy, casadi
 PROGRESS_S = 3.0               # a progress line on stderr every this many seconds
 SCREEN_SAMPLES = 2             # torque samples per interval of the first solve of a task with dynamics
 ACTIVE = 0.9                   # past this fraction of a sampled limit, the family's own samples are solved
+COVERED_TOL = 1e-9             # ... unless the screen's answer holds them all to this (1 - x^2 of each row)
 MU_WARM = 1e-3                 # IPOPT's first barrier parameter from the last round's answer
 
 
@@ -348,7 +350,7 @@ def run(problem: TimeJerkProblem, margin: float = 1e-9, tol: float = 1e-7, max_i
         if problem.dynamics is None or samples >= POINTS:
             break
         if best[2] <= STRICT:
-            if samples >= full or sampled_peak(problem, best[6]) < ACTIVE:
+            if samples >= full or sampled_peak(problem, best[6]) < ACTIVE or covered(problem, best[0], COVERED_TOL):
                 break
             samples = full               # a sampled limit is near: its own samples, so that f is the problem's
         else:                            # outside between the samples: more of them
@@ -366,20 +368,3 @@ def objective_scale(nlp: Nlp, h0: np.ndarray) -> float:
     paper's, every one before alpha = "auto") are solved as they were, bit for bit."""
     f0 = nlp.objective(nlp.x0(h0))
     return 1.0 / f0 if 0.0 < f0 < 1.0 else 1.0
-
-
-def sampled_peak(problem: TimeJerkProblem, g: np.ndarray) -> float:
-    """The largest value over limit among the columns of g of the sampled families (0 if none)."""
-    peak, at = 0.0, 0
-    for family in problem.families:
-        cols = family.columns(problem)
-        k = len(cols.names)
-        if family.sampled and k:
-            lim = np.asarray(cols.limits, float)
-            peak = max(peak, float(((g[at:at + k] + lim) / lim).max()))
-        at += k
-    return peak
-
-
-
-

@@ -200,6 +200,33 @@ def unit_rows(x: np.ndarray, dx: np.ndarray | None):
     return c, (None if dx is None else -2.0 * x[..., None] * dx)
 
 
+def covered(problem, h: np.ndarray, tol: float) -> bool:
+    """Whether h holds every sampled family's rows at its own samples (the smooth rows, SLSQP's) to tol: the
+    screen's problem is the same with fewer of those rows, so its optimum, where it holds them all, is
+    the full problem's optimum too, and the full solve would only find it again. On the Panda's rectangle
+    with Franka's torque-rate limit (binding at the knots, where both sample sets have a point) that saved
+    the full solve of 21 iterations, 0.9 s, in each round."""
+    b = Batch.of(problem, h[None])
+    for family in problem.families:
+        rows = family.smooth(b) if family.sampled else None
+        if rows is not None and rows[0].min() < -tol:
+            return False
+    return True
+
+
+def sampled_peak(problem, g: np.ndarray) -> float:
+    """The largest value over limit among the columns of g of the sampled families (0 if none)."""
+    peak, at = 0.0, 0
+    for family in problem.families:
+        cols = family.columns(problem)
+        k = len(cols.names)
+        if family.sampled and k:
+            lim = np.asarray(cols.limits, float)
+            peak = max(peak, float(((g[at:at + k] + lim) / lim).max()))
+        at += k
+    return peak
+
+
 def families(problem) -> list[Family]:
     """The families of a problem, in the order of g's columns and of the smooth rows."""
     from .kinematic import Acceleration, Jerk, TotalTime, Velocity
