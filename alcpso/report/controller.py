@@ -250,7 +250,8 @@ def torque_trajectories(ours: Mapping[str, object], plan_points_deg, env: Enviro
 
 def torque_table(trajectories: Mapping[str, object], env: Environment, dynamics, rate_hz: float = 1000.0):
     """A row per trajectory, every number from its samples at ``rate_hz``: total time, peak jerk, peak
-    torque (N m) and the largest |τ| over its limit with its joint, and the worst v, a and jerk ratios.
+    torque (N m) and the largest |τ| over its limit with its joint, the worst v, a and jerk ratios, and
+    the torque rate's where the task limits it.
 
     Examples
     --------
@@ -264,13 +265,11 @@ def torque_table(trajectories: Mapping[str, object], env: Environment, dynamics,
 
     from ..models.dynamics import along
 
-    limit = np.broadcast_to(np.asarray(env.limits.torque_nm, float), (dynamics.joints,))
     rows = {}
     for label, traj in trajectories.items():
-        check = check_trajectory(traj, env.limits, rate_hz)
-        _, s = traj.sample(rate_hz)
-        peak = np.abs(along(dynamics, s)).max(axis=0)
-        ratio = peak / limit
+        t, s = traj.sample(rate_hz)
+        check = check_samples(t, {**s, "torque": along(dynamics, s)}, env.limits)
+        peak, ratio = check.peak["torque"], check.ratio["torque"]
         j = int(np.argmax(ratio))
         row = {"total time (s)": traj.duration, "peak jerk (deg/s^3)": float(check.peak["jerk"].max()),
                "max jerk/limit": float(check.ratio["jerk"].max()),
@@ -278,6 +277,8 @@ def torque_table(trajectories: Mapping[str, object], env: Environment, dynamics,
                "max a/limit": float(check.ratio["acceleration"].max()),
                "peak torque (N m)": float(peak.max()), "max torque/limit": float(ratio[j]),
                "worst torque joint": f"q{j + 1}"}
+        if "torque_rate" in check.ratio:
+            row["max torque rate/limit"] = float(check.ratio["torque_rate"].max())
         for k, value in enumerate(peak):
             row[f"peak |tau| q{k + 1} (N m)"] = float(value)
         rows[label] = row

@@ -32,8 +32,8 @@ def robot_task(env: Environment, fallback: str | None = "panda_rectangle"):
 
 
 def limits_table(env: Environment, names):
-    """A row per joint: its range and its velocity, acceleration, jerk and torque limits, in degrees and in
-    the robot's own SI units."""
+    """A row per joint: its range and its velocity, acceleration, jerk, torque and torque-rate limits, in
+    degrees and in the robot's own SI units."""
     import pandas as pd
 
     lim = env.limits
@@ -45,7 +45,8 @@ def limits_table(env: Environment, names):
                       "V (rad/s)": math.radians(lim.velocity_deg_s[j]),
                       "A (rad/s^2)": math.radians(lim.acceleration_deg_s2[j]),
                       "J (rad/s^3)": math.radians(lim.jerk_deg_s3[j]),
-                      "torque (N m)": lim.torque_nm[j] if lim.torque_nm is not None else math.nan}
+                      "torque (N m)": lim.torque_nm[j] if lim.torque_nm is not None else math.nan,
+                      "torque rate (N m/s)": lim.torque_rate_nm_s[j] if lim.torque_rate_nm_s is not None else math.nan}
     return pd.DataFrame.from_dict(rows, orient="index").rename_axis("joint")
 
 
@@ -56,6 +57,7 @@ def sweep_table(runs, names, dynamics=None, rate_hz: float = 1000.0):
     import pandas as pd
 
     from ..models.dynamics import along
+    from ..models.samples import check_samples
 
     rows = {}
     for k_t, (problem, result) in runs.items():
@@ -67,9 +69,12 @@ def sweep_table(runs, names, dynamics=None, rate_hz: float = 1000.0):
             margin = np.minimum(hi - s["position"], s["position"] - lo).min(axis=0)
             j = int(np.argmin(margin))
             row["least range margin (deg)"], row["at joint"] = float(margin[j]), names[j]
-        if dynamics is not None and problem.limits.torque_nm is not None:
-            row["max torque/limit"] = float((np.abs(along(dynamics, s)).max(axis=0)
-                                             / np.asarray(problem.limits.torque_nm)).max())
+        lim = problem.limits
+        if dynamics is not None and (lim.torque_nm is not None or lim.torque_rate_nm_s is not None):
+            check = check_samples(t, {**s, "torque": along(dynamics, s)}, lim)
+            for kind in ("torque", "torque_rate"):
+                if kind in check.ratio:
+                    row[f"max {kind.replace('_', ' ')}/limit"] = float(check.ratio[kind].max())
         rows[f"{k_t:g}"] = row
     return pd.DataFrame.from_dict(rows, orient="index").rename_axis("K_T")
 

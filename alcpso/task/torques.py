@@ -1,6 +1,6 @@
-"""The torque samples of the time-jerk problem (the family itself is ``limits.dynamic.Torque``): joint
-torques sampled on every interval of the spline, the energy integral of their squares, exact derivatives
-of both in h, and a bound on the torque between the samples.
+"""The torque samples of the time-jerk problem (the families are in ``limits.dynamic``): joint torques
+sampled on every interval of the spline, the energy integral of their squares, exact derivatives of both
+in h, the torque rate at samples, and a bound on the torque and on its rate between the samples.
 
 Torque is not piecewise polynomial (it is RNEA of the spline's q, q̇, q̈), so the solvers' rows hold it
 at ``points(n)`` points per interval (s = h k / S, k = 0 .. S - 1; the next interval's first point is
