@@ -9,6 +9,7 @@ and the peers' trajectories of :mod:`alcpso.peers.controllers`, all sampled on t
 from __future__ import annotations
 
 import csv
+import io
 import re
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -260,15 +261,24 @@ def _joints(path, header: list[str]) -> list[str]:
     return joints
 
 
-def _read_header(path) -> list[str]:
-    with open(path, newline="", encoding="utf-8") as f:
-        return next(csv.reader(f), [])
+CSV_CAP = 4 << 30             # bytes: about two hours of 1 kHz samples of a 7-joint arm with torques
+
+
+def _read(path) -> bytes:
+    from ..base.inputs import read_bytes
+
+    return read_bytes(path, "controller file", CSV_CAP)
+
+
+def _header(data: bytes) -> list[str]:
+    line = data.split(b"\n", 1)[0].decode("utf-8", errors="replace")
+    return next(csv.reader([line]), [])
 
 
 def csv_joint_names(path) -> list[str] | None:
     """The joint names of a file of ``write_csv``, as its ``joint_names`` (so that the file can be
     written again the same): None for joints named by their numbers in order (``q1``, ``q2``, ...)."""
-    joints = _joints(path, _read_header(path))
+    joints = _joints(path, _header(_read(path)))
     return None if joints == [str(j + 1) for j in range(len(joints))] else joints
 
 
@@ -278,10 +288,11 @@ def read_csv(path) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     (their names: :func:`csv_joint_names`)."""
     import pandas as pd
 
-    header = _read_header(path)
+    raw = _read(path)
+    header = _header(raw)
     joints = len(_joints(path, header))
     try:
-        data = pd.read_csv(path, header=None, skiprows=1, dtype=float).to_numpy()
+        data = pd.read_csv(io.BytesIO(raw), header=None, skiprows=1, dtype=float).to_numpy()
     except ValueError as e:         # pandas' EmptyDataError and an unreadable number are ValueErrors
         raise InputError(f"{path}: its samples cannot be read ({e})") from None
     if data.shape[1] != len(header):
