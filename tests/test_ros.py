@@ -226,3 +226,58 @@ def test_bad_retime_input_is_one_line(edit, extra, needle, tmp_path, capsys):
     err = capsys.readouterr().err
     first, *rest = needle.split(" ... ")
     assert code == 2 and first in err and all(r in err for r in rest) and err.count("\n") == 1, err
+
+
+def _moving_path(folder, first: dict, last: dict | None = None):
+    """A JointTrajectory of 4 UR5 waypoints whose first (and last) point carries the given rates."""
+    rows = [[0.0, -1.5, 1.5, -1.5, -1.5, 0.0], [0.2, -1.4, 1.4, -1.6, -1.5, 0.1], [0.4, -1.3, 1.3, -1.7, -1.5, 0.2],
+            [0.5, -1.2, 1.2, -1.7, -1.4, 0.3]]
+    points = [{"positions": r} for r in rows]
+    points[0].update(first)
+    points[-1].update(last or {})
+    path = folder / "moving.yaml"
+    path.write_text(yaml.safe_dump({"joint_names": UR5_JOINTS, "points": points}))
+    return path
+
+
+def test_retime_from_a_moving_robot_starts_in_its_state(tmp_path):
+    """The first point's velocities and accelerations (and the last's) are the plan's own at t = 0 (and
+    at the end) to 1e-12, read back from the JointTrajectory written; every limit holds at 1 kHz."""
+    pytest.importorskip("pinocchio")
+    v0 = np.deg2rad([27.0, -18.0, 9.0, 0.0, 4.5, -13.5])            # up to 0.3 of 90 deg/s
+    a0 = np.deg2rad([72.0, 0.0, -36.0, 18.0, 0.0, 9.0])             # up to 0.2 of 360 deg/s^2
+    v1 = np.deg2rad([9.0, 9.0, 0.0, 0.0, 0.0, -9.0])
+    path = _moving_path(tmp_path, {"velocities": v0.tolist(), "accelerations": a0.tolist()},
+                        {"velocities": v1.tolist()})
+    out = tmp_path / "plan.yaml"
+    code, text = retime("--path", path, "--urdf", resources.data("robots", "ur5_inertial.urdf"),
+                        "--joint-limits", ur5_limits_yaml(tmp_path), "--method", "sqp", "--json",
+                        "--csv", tmp_path / "t.csv", "--rate", 1000, "--trajectory-out", out)
+    assert code == 0
+    r = json.loads(text)
+    assert r["feasible"] and r["csv_check"]["worst_ratio"] <= 1 + 1e-9
+    msg = yaml.safe_load(out.read_text().split("\n---\n")[0])
+    first, last = msg["points"][0], msg["points"][-1]
+    np.testing.assert_allclose(first["velocities"], v0, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(first["accelerations"], a0, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(last["velocities"], v1, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(last["accelerations"], 0.0, rtol=0, atol=1e-12)
+    rest = _moving_path(tmp_path, {"velocities": [0.0] * 6, "accelerations": []})    # zeros and [] are at rest
+    code, still = retime("--path", rest, "--urdf", resources.data("robots", "ur5_inertial.urdf"),
+                         "--joint-limits", ur5_limits_yaml(tmp_path), "--method", "sqp", "--json")
+    assert code == 0 and json.loads(still)["total_time"] != r["total_time"]
+
+
+@pytest.mark.parametrize("first, needle", [
+    ({"velocities": [0.1, 0.2]}, "the start point's velocities must be 6 numbers, one per joint"),
+    ({"accelerations": [0.0, 0.0, "x", 0.0, 0.0, 0.0]}, "joint 'elbow_joint': 'x' is not a finite number"),
+    ({"velocities": [3.0, 0.0, 0.0, 0.0, 0.0, 0.0]},
+     "the start point's velocities of joint 'shoulder_pan_joint', 3, is beyond its limit 1.5708 (SI)"),
+])
+def test_a_bad_moving_state_is_one_line(first, needle, tmp_path, capsys):
+    pytest.importorskip("pinocchio")
+    code = cli.main(["retime", "--path", str(_moving_path(tmp_path, first)),
+                     "--urdf", str(resources.data("robots", "ur5_inertial.urdf")),
+                     "--joint-limits", str(ur5_limits_yaml(tmp_path))])
+    err = capsys.readouterr().err
+    assert code == 2 and needle in err and err.count("\n") == 1, err

@@ -5,6 +5,8 @@ task of the table kind: its waypoints are the plan points, the URDF's chain thro
 the robot, and the limits are the robot's own: MoveIt's joint_limits.yaml (``--joint-limits``) for
 velocity, acceleration and jerk, the URDF's ``<limit velocity>`` where the file has no velocity. Then it
 is ``solve`` with every output of that command (``--json``, ``--csv``, ``--trajectory-out``, ``--rrd``).
+A JointTrajectory whose first (or last) point gives velocities and accelerations starts (or ends) the
+plan in that state, held exactly: the retiming of a path from a robot that is already moving.
 
 T_m, the cap on the total time, is ``--max-time``, else twice the time at which equally spaced knots
 first meet every limit: at K_T = 1 (the default, minimum time) it only has to let the uniform start be
@@ -16,7 +18,10 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import numpy as np
+
 from ..base.errors import InputError
+from ..ros.joint_path import ENDS
 from . import solve
 from .common import add_objective, plain_float, plain_int
 
@@ -51,6 +56,26 @@ def add_parser(sub) -> None:
 def run(args) -> int:
     """``alcpso retime``: the path as a task, then ``solve`` on it."""
     return solve.run(args, task(args))
+
+
+def moving(path) -> dict:
+    """The [waypoints] end-state keys (degrees) of a path whose first or last point is moving."""
+    keys = ("start_velocity_deg_s", "start_acceleration_deg_s2", "end_velocity_deg_s", "end_acceleration_deg_s2")
+    return {key: [math.degrees(v) for v in x] for key, x in zip(keys, path.ends) if x is not None}
+
+
+def check_moving(args, path, env) -> None:
+    """Each given start or end rate within its joint's limit, said in the path's own terms."""
+    lim = env.limits
+    for (side, _k, key), x, bound in zip(ENDS, path.ends, (lim.velocity_deg_s, lim.acceleration_deg_s2) * 2):
+        if x is None:
+            continue
+        over = np.abs(np.degrees(x)) > np.asarray(bound)
+        if over.any():
+            j = int(np.argmax(over))
+            raise InputError(f"--path {args.path}: the {side} point's {key} of joint {path.names[j]!r}, "
+                             f"{x[j]:g}, is beyond its limit {math.radians(bound[j]):g} (SI): no plan can "
+                             f"{side} so")
 
 
 def task(args):
@@ -93,7 +118,7 @@ def task(args):
     raw = {"robot": {"model": "urdf", "urdf": str(urdf.resolve()), "base_link": base, "tip_link": tip,
                      "start_deg": [column[0] for column in deg],
                      "joint_limits": str(Path(args.joint_limits).resolve())},
-           "waypoints": {"source": "table", "joints_deg": deg},
+           "waypoints": {"source": "table", "joints_deg": deg, **moving(path)},
            "limits": {"total_time_s": 1.0},
            "objective": {"alpha": "auto", "k_t": [1.0]}}
     where = f"alcpso retime --path {args.path}"
@@ -101,8 +126,10 @@ def task(args):
         if not (math.isfinite(args.max_time) and args.max_time > 0):
             raise InputError(f"--max-time must be a positive number of seconds, got {args.max_time:g}")
         raw["limits"]["total_time_s"] = args.max_time
-        return environment.from_dict(raw, source=where)
     env = environment.from_dict(raw, source=where)
+    check_moving(args, path, env)
+    if args.max_time is not None:
+        return env
     from ..solvers.space import scale_range
     from ..task.problem import TimeJerkProblem
 

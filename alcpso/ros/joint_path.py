@@ -2,8 +2,10 @@
 
 Two forms are read: a CSV whose header names the joints and whose rows are waypoints (radians), and a
 ``trajectory_msgs/JointTrajectory`` as YAML, as ``ros2 topic echo`` prints it (its points' positions;
-their times, if any, are ignored: giving them is the retiming's job). Both are read with the input cap
-of every file, and every value must be a finite number.
+their times, if any, are ignored: giving them is the retiming's job). A JointTrajectory's first and last
+points may also give ``velocities`` and ``accelerations`` (rad/s, rad/s²): the state the robot is in when
+the plan starts (a robot already moving) and the one it must end in; left out, empty or zero, at rest.
+Both forms are read with the input cap of every file, and every value must be a finite number.
 """
 
 from __future__ import annotations
@@ -21,12 +23,18 @@ from ..base.inputs import read_bytes
 MAX_WAYPOINTS = 100_000
 
 
+ENDS = (("start", 0, "velocities"), ("start", 0, "accelerations"), ("end", -1, "velocities"),
+        ("end", -1, "accelerations"))
+
+
 @dataclass(frozen=True)
 class JointPath:
-    """Joint names, base first, and the waypoints (points, joints) in radians."""
+    """Joint names, base first, the waypoints (points, joints) in radians, and the start and end states:
+    (v0, a0, v1, a1), each (joints,) in rad/s and rad/s² or None at rest."""
 
     names: tuple[str, ...]
     positions: np.ndarray
+    ends: tuple = (None, None, None, None)
 
 
 def read(path, what: str = "--path") -> JointPath:
@@ -47,8 +55,9 @@ def read(path, what: str = "--path") -> JointPath:
         text = data.decode("utf-8").removeprefix("\ufeff")
     except UnicodeDecodeError as e:
         raise InputError(f"{what} {name}: not UTF-8 text (byte {e.start})") from None
+    states = [None] * len(ENDS)
     if name.lower().endswith((".yaml", ".yml")):
-        names, rows = _from_yaml(text, f"{what} {name}")
+        names, rows, states = _from_yaml(text, f"{what} {name}")
     elif name.lower().endswith(".csv"):
         names, rows = _from_csv(text, f"{what} {name}")
     else:
@@ -64,14 +73,31 @@ def read(path, what: str = "--path") -> JointPath:
         if len(row) != len(names):
             raise InputError(f"{where}: waypoint {k + 1} has {len(row)} values for {len(names)} joints")
         for j, v in enumerate(row):
-            try:
-                x = float(v) if not isinstance(v, bool) else math.nan
-            except (TypeError, ValueError):
-                x = math.nan
+            x = _finite(v)
             if not math.isfinite(x):
                 raise InputError(f"{where}: waypoint {k + 1}, joint {names[j]!r}: {v!r} is not a finite number")
             q[k, j] = x
-    return JointPath(tuple(names), q)
+    ends = []
+    for (side, _k, key), values in zip(ENDS, states):
+        if values is None or values == []:
+            ends.append(None)
+            continue
+        label = f"{where}: the {side} point's {key}"
+        if not isinstance(values, list) or len(values) != len(names):
+            raise InputError(f"{label} must be {len(names)} numbers, one per joint (or left out: at rest)")
+        x = np.array([_finite(v) for v in values])
+        if not np.all(np.isfinite(x)):
+            j = int(np.argmin(np.isfinite(x)))
+            raise InputError(f"{label}: joint {names[j]!r}: {values[j]!r} is not a finite number")
+        ends.append(x if np.any(x != 0.0) else None)
+    return JointPath(tuple(names), q, tuple(ends))
+
+
+def _finite(v) -> float:
+    try:
+        return float(v) if not isinstance(v, bool) else math.nan
+    except (TypeError, ValueError):
+        return math.nan
 
 
 def _from_csv(text: str, where: str):
@@ -94,4 +120,5 @@ def _from_yaml(text: str, where: str):
     if not isinstance(names, list) or not isinstance(points, list) \
             or not all(isinstance(p, dict) and isinstance(p.get("positions"), list) for p in points):
         raise InputError(f"{where}: not a JointTrajectory (joint_names, and points with positions)")
-    return [str(n) for n in names], [p["positions"] for p in points]
+    states = [points[k].get(key) if points else None for _, k, key in ENDS]
+    return [str(n) for n in names], [p["positions"] for p in points], states
