@@ -14,6 +14,7 @@ Hessian's upper triangle are fixed when the NLP is built (CSC, duplicates summed
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -50,22 +51,25 @@ def _csc(rows: np.ndarray, cols: np.ndarray, shape: tuple[int, int], upper: bool
     return keep, slot, uniq.size, colind, uniq % shape[0]
 
 
-def _flatten(terms, structure: bool):
+def _flatten(terms, structure: bool, layout: list | None = None):
     """Concatenate (rows, cols, values) terms; the index arrays only when ``structure`` (they are fixed).
 
-    Every term's values are broadcast to its index arrays' shape into one preallocated vector.
+    Every term's values are broadcast to its index arrays' shape into one preallocated vector. The
+    shapes do not depend on the point: ``layout`` (the shapes of the structure's call, kept by the
+    caller) spares working them out at every call, which was a fifth of the paper's IPOPT callbacks.
     """
-    sizes = [np.broadcast(r, c).size for r, c, _ in terms]
+    shapes = layout if layout is not None else [np.broadcast(r, c).shape for r, c, _ in terms]
+    sizes = [math.prod(shape) for shape in shapes]
     values = np.empty(sum(sizes))
     at = 0
-    for (r, c, v), size in zip(terms, sizes):
-        values[at:at + size] = np.broadcast_to(v, np.broadcast(r, c).shape).ravel() if np.ndim(v) else v
+    for (_, _, v), shape, size in zip(terms, shapes, sizes):
+        values[at:at + size].reshape(shape)[...] = v
         at += size
     if not structure:
-        return None, None, values
-    rows = np.concatenate([np.broadcast_to(r, np.broadcast(r, c).shape).ravel() for r, c, _ in terms])
-    cols = np.concatenate([np.broadcast_to(c, np.broadcast(r, c).shape).ravel() for r, c, _ in terms])
-    return rows, cols, values
+        return None, None, values, shapes
+    rows = np.concatenate([np.broadcast_to(r, shape).ravel() for (r, _, _), shape in zip(terms, shapes)])
+    cols = np.concatenate([np.broadcast_to(c, shape).ravel() for (_, c, _), shape in zip(terms, shapes)])
+    return rows, cols, values, shapes
 
 
 class Nlp:
@@ -93,6 +97,7 @@ class Nlp:
         self.nx = self.ng = 0
         self._xb, self._gb = [], []
         self.shared = {}                   # what two families' parts share (one torque sampling)
+        self._last = None                  # the last State (see state)
         self.ih = self.variables((n,), (0,), MIN_H, np.inf)
         self.ih_grid = np.broadcast_to(self.ih, (N, n))
         self.iM, self.iv, self.iq = (np.full((N, n + 1), -1) for _ in range(3))
@@ -118,10 +123,10 @@ class Nlp:
         self.lbg, self.ubg = np.empty(self.ng), np.empty(self.ng)
         for idx, lo, hi in self._gb:
             self.lbg[idx], self.ubg[idx] = lo, hi
-        rows, cols, _ = self._jacobian_terms(self._blank(), structure=True)
+        rows, cols, _, self._jac_layout = self._jacobian_terms(self._blank(), structure=True)
         self.jac_keep, self.jac_slot, self.jac_nnz, self.jac_colind, self.jac_row = _csc(
             rows, cols, (self.ng, self.nx))
-        rows, cols, _ = self._hessian_terms(self._blank(), 1.0, np.ones(self.ng), structure=True)
+        rows, cols, _, self._hess_layout = self._hessian_terms(self._blank(), 1.0, np.ones(self.ng), structure=True)
         self.hess_keep, self.hess_slot, self.hess_nnz, self.hess_colind, self.hess_row = _csc(
             rows, cols, (self.nx, self.nx), upper=True)
 
@@ -152,13 +157,20 @@ class Nlp:
         return x
 
     def state(self, x: np.ndarray) -> State:
+        """The point unpacked; kept for the next call at the same x (IPOPT asks for f, g and their
+        derivatives at one point in turn)."""
+        last = self._last
+        if last is not None and np.array_equal(last.x, x):
+            return last
+        x = np.array(x, dtype=float)          # a copy: the caller's buffer may be reused
         N, n = self.N, self.n
         M = np.where(self.iM >= 0, x[self.iM], self.M_fixed)
         v = np.where(self.iv >= 0, x[self.iv], self.v_fixed)
         q = np.empty((N, n + 1))
         q[:, 0], q[:, 2:n - 1], q[:, n] = self.W[:, 0], self.W[:, 1:-1], self.W[:, -1]
         q[:, [1, n - 1]] = x[self.iq[:, [1, n - 1]]]
-        return State(x, x[self.ih], M, v, q)
+        self._last = State(x, x[self.ih], M, v, q)
+        return self._last
 
     def objective(self, x: np.ndarray) -> float:
         s = self.state(x)
@@ -207,7 +219,7 @@ class Nlp:
                  (self.r_vel, iM0, -h / 2), (self.r_vel, iM1, -h / 2)]
         for part in self.parts:
             terms += part.jacobian(self, s)
-        return _flatten(terms, structure)
+        return _flatten(terms, structure, None if structure else self._jac_layout)
 
     def _hessian_terms(self, x: np.ndarray, sigma: float, lam: np.ndarray, structure: bool = False):
         """The Hessian of sigma f + lam' g as (rows, cols, values), either triangle, in one fixed order."""
@@ -225,7 +237,7 @@ class Nlp:
                  (ih, iM1, -lp * h / 3), (ih, iM0, -lv / 2), (ih, iM1, -lv / 2)]
         for part in self.parts:
             terms += part.hessian(self, s, sigma, lam)
-        return _flatten(terms, structure)
+        return _flatten(terms, structure, None if structure else self._hess_layout)
 
     def jacobian(self, x: np.ndarray) -> np.ndarray:
         """The Jacobian's nonzeros in its CSC order."""
