@@ -339,7 +339,7 @@ def run(problem: TimeJerkProblem, margin: float = 1e-9, tol: float = 1e-7, max_i
             h, c = pull_inside(problem, np.maximum(x[nlp.ih], MIN_H))
             e = problem.evaluate(h[None])
             answers.append((h, float(e.objective[0]), float(e.max_violation[0]), iters, status, c, e.g[0]))
-            if status in SUCCESS and answers[-1][2] <= STRICT:
+            if status in SUCCESS and (answers[-1][2] <= STRICT or outside_only_between(problem, e.g[0], samples, full)):
                 break
         solve += time.perf_counter() - t2
         iterations += sum(a[3] for a in answers)
@@ -359,6 +359,23 @@ def run(problem: TimeJerkProblem, margin: float = 1e-9, tol: float = 1e-7, max_i
         tries = [best[0]] + [t for t in tries if t is not best[0]]     # warm: the last answer first
     h, f, viol, _, status, c, _ = best
     return Answer(h, f, viol, build, solve, iterations, status, c, started)
+
+
+def outside_only_between(problem: TimeJerkProblem, g: np.ndarray, samples: int, full: int) -> bool:
+    """Whether a solved answer is outside only in the sampled families, between fewer samples than their
+    own: more samples are the remedy, not another start (which on ur5_torque at K_T = 1 found the same
+    answer again, in 26 iterations and 0.11 s)."""
+    if samples >= full:
+        return False
+    at, outside = 0, False
+    for family in problem.families:
+        k = len(family.columns(problem).names)
+        if k and (g[at:at + k] > STRICT).any():
+            if not family.sampled:
+                return False
+            outside = True
+        at += k
+    return outside
 
 
 def objective_scale(nlp: Nlp, h0: np.ndarray) -> float:
