@@ -58,24 +58,30 @@ def run(args) -> int:
     return solve.run(args, task(args))
 
 
-def moving(path) -> dict:
-    """The [waypoints] end-state keys (degrees) of a path whose first or last point is moving."""
+REST = 1e-6      # a state within this fraction of its joint's limit is at rest (see moving)
+
+
+def moving(args, path, limits) -> dict:
+    """The [waypoints] end-state keys (degrees) of a path whose first or last point is moving, each rate
+    checked against its joint's limit and said in the path's own terms. A state within REST of every
+    limit is at rest: a JointTrajectory written at nanosecond-rounded times (ours too) carries 1e-16 rad/s
+    and 3e-9 rad/s^2 at its resting ends, and a plan from rest differs from one from there by as little."""
     keys = ("start_velocity_deg_s", "start_acceleration_deg_s2", "end_velocity_deg_s", "end_acceleration_deg_s2")
-    return {key: [math.degrees(v) for v in x] for key, x in zip(keys, path.ends) if x is not None}
-
-
-def check_moving(args, path, env) -> None:
-    """Each given start or end rate within its joint's limit, said in the path's own terms."""
-    lim = env.limits
-    for (side, _k, key), x, bound in zip(ENDS, path.ends, (lim.velocity_deg_s, lim.acceleration_deg_s2) * 2):
+    out = {}
+    for (side, _k, what), key, x, bound in zip(ENDS, keys, path.ends,
+                                              (limits.velocity_deg_s, limits.acceleration_deg_s2) * 2):
         if x is None:
             continue
-        over = np.abs(np.degrees(x)) > np.asarray(bound)
+        x_deg, bound = np.degrees(x), np.asarray(bound, float)
+        over = np.abs(x_deg) > bound
         if over.any():
             j = int(np.argmax(over))
-            raise InputError(f"--path {args.path}: the {side} point's {key} of joint {path.names[j]!r}, "
+            raise InputError(f"--path {args.path}: the {side} point's {what} of joint {path.names[j]!r}, "
                              f"{x[j]:g}, is beyond its limit {math.radians(bound[j]):g} (SI): no plan can "
                              f"{side} so")
+        if (np.abs(x_deg) > REST * bound).any():
+            out[key] = x_deg.tolist()
+    return out
 
 
 def task(args):
@@ -118,7 +124,7 @@ def task(args):
     raw = {"robot": {"model": "urdf", "urdf": str(urdf.resolve()), "base_link": base, "tip_link": tip,
                      "start_deg": [column[0] for column in deg],
                      "joint_limits": str(Path(args.joint_limits).resolve())},
-           "waypoints": {"source": "table", "joints_deg": deg, **moving(path)},
+           "waypoints": {"source": "table", "joints_deg": deg},
            "limits": {"total_time_s": 1.0},
            "objective": {"alpha": "auto", "k_t": [1.0]}}
     where = f"alcpso retime --path {args.path}"
@@ -127,7 +133,10 @@ def task(args):
             raise InputError(f"--max-time must be a positive number of seconds, got {args.max_time:g}")
         raw["limits"]["total_time_s"] = args.max_time
     env = environment.from_dict(raw, source=where)
-    check_moving(args, path, env)
+    states = moving(args, path, env.limits)
+    if states:
+        raw["waypoints"].update(states)
+        env = environment.from_dict(raw, source=where)
     if args.max_time is not None:
         return env
     from ..solvers.space import scale_range

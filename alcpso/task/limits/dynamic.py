@@ -210,6 +210,10 @@ class DynamicsPart(Part):
     lam' d2tau/dy2 (and the energy's tau' d2tau/dy2) are left out. With them (casadi's SX Hessian of RNEA,
     27 495 instructions a sample) IPOPT took 27 iterations on ur5_torque at K_T = 1 instead of 29, and the
     same 10 and 9 at K_T = 0.5 and 0, for six times the time per iteration.
+
+    The torque-rate rows (``add_rate_rows``) hold dτ/dt = J_τ(y) ẏ at all S + 1 samples of each interval
+    (its own end too: the jerk jumps at the knots), from the compiled function of (y, ẏ); likewise their
+    Hessian carries the curvature of y and of ẏ = (q̇, q̈, q⃛) in z, without the rate's own in (y, ẏ).
     """
 
     def __init__(self, nlp):
