@@ -10,7 +10,7 @@ from scipy import sparse
 
 from alcpso.base import memory
 from alcpso.base.errors import InputError
-from alcpso.solvers import largescale, solve
+from alcpso.solvers import ipopt, largescale, solve
 from alcpso.task import problems
 from alcpso.task.problem import TimeJerkProblem
 
@@ -145,7 +145,7 @@ def test_a_failed_first_start_tries_the_next_and_keeps_the_best():
     a = largescale.run(p, max_iter=3)
     assert a.starts == 2 and a.status == "Maximum_Iterations_Exceeded" and a.iterations == 6
     b = largescale.run(p)
-    assert b.starts == 1 and b.status in largescale.SUCCESS
+    assert b.starts == 1 and b.status in ipopt.SUCCESS
 
 
 def test_a_dense_answer_sampled_densely_stays_within_every_limit():
@@ -182,3 +182,30 @@ def test_a_failed_large_scale_solve_on_a_long_task_says_why_instead_of_minutes_o
     r = solve(p, "recommended", env, seed=1)
     assert "Maximum_Iterations_Exceeded after" in r.message and "dense SLSQP is not tried above" in r.message
     assert r.max_violation > 1e-7 and "large_max_iter" in r.message
+
+
+def test_a_kept_solver_gives_what_a_new_one_gives(paper_problem, monkeypatch):
+    """IPOPT's built solver is kept for the next NLP of the same structure (ipopt.solver): a sweep of K_T
+    through one kept solver gives every answer bit for bit as a fresh build does, and its progress
+    lines go to the caller of the moment."""
+    from dataclasses import replace
+
+    ipopt._kept.clear()
+    built, new = [], ipopt.Solver.__init__
+
+    def counted(self, *args, **kwargs):
+        built.append(1)
+        new(self, *args, **kwargs)
+
+    monkeypatch.setattr(ipopt.Solver, "__init__", counted)
+    kept = [largescale.run(replace(paper_problem, k_t=k)) for k in (1.0, 0.5, 0.0, 1.0)]
+    assert len(built) == 1 and len(ipopt._kept) == 1
+    for k, a in zip((1.0, 0.5, 0.0, 1.0), kept):
+        ipopt._kept.clear()
+        fresh = largescale.run(replace(paper_problem, k_t=k))
+        assert a.h.tolist() == fresh.h.tolist() and a.iterations == fresh.iterations
+    lines = []
+    monkeypatch.setattr(largescale, "PROGRESS_S", 0.0)
+    largescale.run(paper_problem, say=lines.append)
+    assert lines and all(line.startswith("large-scale: iteration") for line in lines)
+    assert all(s.nlp is None and s.iteration is None for s in ipopt._kept.values())   # nothing held

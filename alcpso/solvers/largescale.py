@@ -22,11 +22,8 @@ Memory is O(n): every array is a fixed multiple of n N.
 
 from __future__ import annotations
 
-import contextlib
-import ctypes
 import time
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
@@ -35,6 +32,7 @@ from ..base.progress import reporter
 from ..schema import MIN_H
 from ..task.limits import covered, sampled_peak
 from ..task.problem import TimeJerkProblem
+from . import ipopt
 from .nlp import Nlp, Unsupported
 from .result import STRICT
 
@@ -103,170 +101,6 @@ def starts(problem: TimeJerkProblem) -> list[np.ndarray]:
     return [problem.uniform_start(), start_h(problem, 0.8)]
 
 
-def _callback(name: str, inputs, outputs):
-    """A casadi Function computed in numpy on the raw nonzero buffers (no copies).
-
-    inputs: (name, casadi Sparsity) pairs; outputs: (name, Sparsity, function of the inputs) triples, each
-    computed only when IPOPT asks for it.
-    """
-    import casadi as ca
-
-    class Oracle(ca.Callback):
-        def __init__(self):
-            ca.Callback.__init__(self)
-            self.construct(name, {"enable_fd": False})
-
-        def get_n_in(self):
-            return len(inputs)
-
-        def get_n_out(self):
-            return len(outputs)
-
-        def get_name_in(self, i):
-            return inputs[i][0]
-
-        def get_name_out(self, i):
-            return outputs[i][0]
-
-        def get_sparsity_in(self, i):
-            return inputs[i][1]
-
-        def get_sparsity_out(self, i):
-            return outputs[i][1]
-
-        def has_eval_buffer(self):
-            return True
-
-        def eval_buffer(self, arg, res):
-            ins = [np.zeros(sp.nnz()) if a is None else np.frombuffer(a, dtype=np.float64)
-                   for a, (_, sp) in zip(arg, inputs)]
-            for r, (_, _, fun) in zip(res, outputs):
-                if r is not None:
-                    np.frombuffer(r, dtype=np.float64)[:] = fun(*ins)
-            return 0
-
-    return Oracle()
-
-
-def _progress_callback(nx: int, ng: int, say):
-    """A CasADi iteration callback: ``say(f, x, g)`` at every IPOPT iteration; a nonzero return stops IPOPT."""
-    import casadi as ca
-
-    class Progress(ca.Callback):
-        def __init__(self):
-            ca.Callback.__init__(self)
-            self.construct("progress", {"enable_fd": False})
-
-        def get_n_in(self):
-            return ca.nlpsol_n_out()
-
-        def get_n_out(self):
-            return 1
-
-        def get_name_in(self, i):
-            return ca.nlpsol_out(i)
-
-        def get_name_out(self, i):
-            return "ret"
-
-        def get_sparsity_in(self, i):
-            name = ca.nlpsol_out(i)
-            if name == "f":
-                return ca.Sparsity.scalar()
-            if name in ("x", "lam_x"):
-                return ca.Sparsity.dense(nx)
-            if name in ("g", "lam_g"):
-                return ca.Sparsity.dense(ng)
-            return ca.Sparsity(0, 0)
-
-        def eval(self, arg):
-            return [say(float(arg[1]), np.asarray(arg[0]).ravel(), np.asarray(arg[2]).ravel())]
-
-    return Progress()
-
-
-class Solver:
-    """IPOPT on an ``Nlp``, its functions given by numpy callbacks; ``solve(x0)`` -> (x, iterations, status)."""
-
-    def __init__(self, nlp: Nlp, tol: float, max_iter: int, iteration=None, obj_scale: float = 1.0,
-                 mu_init: float = 0.1):
-        import casadi as ca
-
-        nx, ng = nlp.nx, nlp.ng
-        X, P = ("x", ca.Sparsity.dense(nx, 1)), ("p", ca.Sparsity.dense(0, 1))
-        F, G = ca.Sparsity.dense(1, 1), ca.Sparsity.dense(ng, 1)
-        jac = ca.Sparsity(ng, nx, nlp.jac_colind.tolist(), nlp.jac_row.tolist())
-        hess = ca.Sparsity(nx, nx, nlp.hess_colind.tolist(), nlp.hess_row.tolist())
-
-        def objective(x, p):
-            return nlp.objective(x)
-
-        def constraints(x, p):
-            return nlp.constraints(x)
-        # Kept on self: casadi holds the callbacks by reference only.
-        self.functions = [
-            _callback("nlp", [X, P], [("f", F, objective), ("g", G, constraints)]),
-            _callback("grad_f", [X, P], [("f", F, objective), ("grad_f_x", X[1], lambda x, p: nlp.gradient(x))]),
-            _callback("jac_g", [X, P], [("g", G, constraints), ("jac_g_x", jac, lambda x, p: nlp.jacobian(x))]),
-            _callback("hess_lag", [X, P, ("lam_f", F), ("lam_g", G)],
-                      [("hess_gamma_x_x", hess, lambda x, p, lf, lg: nlp.hessian(x, float(lf[0]), lg))])]
-        # IPOPT scales f down to a largest gradient of 100 by default; at K_T = 0 (jerk only, gradients
-        # ~ d^2 / h^2) that stopped 2e-5 (relative) above the optimum on the circle at n = 1000; 1e4: 3e-8.
-        # An iterate whose objective has stopped changing (1e-11 relative) for 3 iterations, with the rows
-        # and complementarity met to 1e-10 and 1e-9, is taken: at K_T = 1 the multipliers of degenerate
-        # active limits converge slowly (random 6x1000: 13 iterations, 3 s, for no change in f).
-        # Per iteration (random task, 400 intervals, K_T = 1, 34 iterations): MUMPS's workspace at 50 % over
-        # its estimate instead of 1000 % (IPOPT grows it if a factorisation needs more) took 15 to 20 %
-        # off, each factorisation no longer touching ten times its memory; no iterative refinement step
-        # unless the residual asks for one, another 15 %; each barrier problem solved to 30 mu instead of
-        # 10 mu, 2 or 3 iterations fewer, f the same to 1e-7.
-        opts = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes", "ipopt.tol": tol,
-                "ipopt.max_iter": max_iter, "ipopt.mu_init": mu_init,
-                "ipopt.constr_viol_tol": 1e-10, "ipopt.bound_relax_factor": 0.0,
-                "ipopt.acceptable_tol": 1e-6, "ipopt.acceptable_iter": 3, "ipopt.acceptable_obj_change_tol": 1e-11,
-                "ipopt.acceptable_constr_viol_tol": 1e-10, "ipopt.acceptable_compl_inf_tol": 1e-9,
-                "ipopt.mumps_pivot_order": 6, "ipopt.mumps_mem_percent": 50, "ipopt.nlp_scaling_max_gradient": 1e4,
-                "ipopt.min_refinement_steps": 0, "ipopt.barrier_tol_factor": 30.0,
-                "ipopt.obj_scaling_factor": obj_scale,
-                "grad_f": self.functions[1], "jac_g": self.functions[2], "hess_lag": self.functions[3],
-                # casadi's own derivatives of the callbacks do not exist: no multipliers recomputed after.
-                "no_nlp_grad": True, "calc_lam_x": False, "calc_f": False, "calc_g": False}
-        if iteration is not None:
-            self.functions.append(_progress_callback(nx, ng, iteration))
-            opts["iteration_callback"] = self.functions[-1]
-        self.nlp = nlp
-        self.solver = ca.nlpsol("largescale", "ipopt", self.functions[0], opts)
-
-    def solve(self, x0: np.ndarray) -> tuple[np.ndarray, int, str]:
-        nlp = self.nlp
-        with _one_blas_thread():
-            sol = self.solver(x0=x0, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg)
-        st = self.solver.stats()
-        return np.array(sol["x"]).ravel(), int(st.get("iter_count", 0)), str(st.get("return_status", "?"))
-
-
-@contextlib.contextmanager
-def _one_blas_thread():
-    """One thread in the OpenBLAS that casadi ships for MUMPS (threadpoolctl does not know its name), for
-    the duration of a solve: on 2 cores its threads spun more than they worked (ur5_torque at 200 intervals,
-    K_T = 0.5: 5.2 s instead of 7.3 s, most of the difference system time)."""
-    import casadi
-
-    try:                                  # the soname MUMPS links to (the wheel's other names are copies)
-        lib = ctypes.CDLL(str(Path(casadi.__file__).parent / "libcasadi-tp-openblas.so.0"))
-    except OSError:
-        lib = None
-    if lib is None or not hasattr(lib, "openblas_set_num_threads"):
-        yield
-        return
-    before = lib.openblas_get_num_threads()
-    lib.openblas_set_num_threads(1)
-    try:
-        yield
-    finally:
-        lib.openblas_set_num_threads(before)
-
-
 def pull_inside(problem: TimeJerkProblem, h: np.ndarray) -> tuple[np.ndarray, float]:
     """h scaled by the least c >= 1 (bisection) that makes the exact check pass, if c <= 1 + 1e-5 does."""
     if problem.evaluate(h[None]).max_violation[0] <= 0.0:
@@ -283,7 +117,6 @@ def pull_inside(problem: TimeJerkProblem, h: np.ndarray) -> tuple[np.ndarray, fl
     return h * hi, hi
 
 
-SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 
 def run(problem: TimeJerkProblem, margin: float = 1e-9, tol: float = 1e-7, max_iter: int = 500,
@@ -329,18 +162,19 @@ def run(problem: TimeJerkProblem, margin: float = 1e-9, tol: float = 1e-7, max_i
     while True:
         t1 = time.perf_counter()
         nlp = Nlp(problem, margin, samples)
-        solver = Solver(nlp, tol, max_iter, iteration if say is not None else None, objective_scale(nlp, tries[0]),
-                        MU_WARM if before is not None else 0.1)
-        t2 = time.perf_counter()
-        build += t2 - t1
-        state["last"] = t2
-        for start in tries:
-            x, iters, status = solver.solve(nlp.x0(start))
-            h, c = pull_inside(problem, np.maximum(x[nlp.ih], MIN_H))
-            e = problem.evaluate(h[None])
-            answers.append((h, float(e.objective[0]), float(e.max_violation[0]), iters, status, c, e.g[0]))
-            if status in SUCCESS and (answers[-1][2] <= STRICT or outside_only_between(problem, e.g[0], samples, full)):
-                break
+        with ipopt.solver(nlp, tol, max_iter, iteration if say is not None else None,
+                          objective_scale(nlp, tries[0]), MU_WARM if before is not None else 0.1) as solver:
+            t2 = time.perf_counter()
+            build += t2 - t1
+            state["last"] = t2
+            for start in tries:
+                x, iters, status = solver.solve(nlp.x0(start))
+                h, c = pull_inside(problem, np.maximum(x[nlp.ih], MIN_H))
+                e = problem.evaluate(h[None])
+                answers.append((h, float(e.objective[0]), float(e.max_violation[0]), iters, status, c, e.g[0]))
+                if status in ipopt.SUCCESS and (answers[-1][2] <= STRICT
+                                                or outside_only_between(problem, e.g[0], samples, full)):
+                    break
         solve += time.perf_counter() - t2
         iterations += sum(a[3] for a in answers)
         started += len(answers)
