@@ -100,10 +100,13 @@ def test_the_hessian_is_exact_where_the_torque_is_affine(ur5, monkeypatch):
         return ca.Function("affine", [y], [tau, ca.densify(ca.jacobian(tau, y))])
 
     monkeypatch.setattr(dynamic, "_torque_jacobian", affine)
-    q = replace(p, k_e=1e-2, k_t=0.5)
-    nlp = largescale.Nlp(q, 1e-9)
-    x, lam = _point(q, nlp)
-    sigma = 2.0
+    assert_hessian_exact(replace(p, k_e=1e-2, k_t=0.5), sigma=2.0)
+
+
+def assert_hessian_exact(problem, sigma: float) -> None:
+    """The NLP's Hessian of sigma f + lam' g against central differences of its gradient, at a point."""
+    nlp = largescale.Nlp(problem, 1e-9)
+    x, lam = _point(problem, nlp)
 
     def lagrangian_gradient(y):
         return sigma * nlp.gradient(y) + _jacobian(nlp, y).T @ lam

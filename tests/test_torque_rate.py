@@ -21,7 +21,7 @@ from alcpso.solvers import largescale, solve  # noqa: E402
 from alcpso.task import environment, problems, torques  # noqa: E402
 from alcpso.task.limits import dynamic  # noqa: E402
 from alcpso.task.problem import TimeJerkProblem  # noqa: E402
-from tests.test_limits import _central, _hessian, _jacobian, _point  # noqa: E402
+from tests.test_limits import _central, _jacobian, _point, assert_hessian_exact  # noqa: E402
 
 pytestmark = pytest.mark.xdist_group("torque_rate")
 
@@ -120,16 +120,7 @@ def test_the_hessian_is_exact_where_the_torque_is_affine(ur5, monkeypatch):
 
     monkeypatch.setattr(dynamic, "_torque_jacobian", affine_torque)
     monkeypatch.setattr(dynamic, "_rate_jacobian", affine_rate)
-    q = replace(p, k_t=0.5, dynamics=replace_dynamics(p.dynamics))
-    nlp = largescale.Nlp(q, 1e-9)
-    x, lam = _point(q, nlp)
-    sigma = 1.5
-
-    def lagrangian_gradient(y):
-        return sigma * nlp.gradient(y) + _jacobian(nlp, y).T @ lam
-
-    hess = _central(lagrangian_gradient, x, 1e-6)
-    np.testing.assert_allclose(_hessian(nlp, x, sigma, lam), hess, rtol=1e-5, atol=1e-6 * np.abs(hess).max())
+    assert_hessian_exact(replace(p, k_t=0.5, dynamics=replace_dynamics(p.dynamics)), sigma=1.5)
 
 
 def replace_dynamics(dynamics):
