@@ -342,7 +342,7 @@ def ik_reader(arm, q0_deg, path, settings: schema.IKSettings, times, *, progress
                              f"at {_where(path, float(t[k]))}, above [ik] tolerance_mm = {tol:g} (a singularity, "
                              "a point out of reach, or a path too fast for gain and damping)")
 
-    from scipy.integrate import solve_ivp  # here: a task of plan points in a table never loads it (0.4 s)
+    from .ode import dop853  # scipy.integrate's DOP853 as solve_ivp runs it, without its 0.45 s import
 
     order = np.argsort(times, kind="stable")
     sorted_t = times[order]
@@ -354,8 +354,7 @@ def ik_reader(arm, q0_deg, path, settings: schema.IKSettings, times, *, progress
     q = q0
     for lo, hi in zip(edges[:-1], edges[1:]):
         try:
-            sol = solve_ivp(rhs, (lo, hi), q, method="DOP853", rtol=settings.rtol, atol=settings.atol,
-                            dense_output=True)
+            sol = dop853(rhs, lo, hi, q, settings.rtol, settings.atol)
         except _GiveUp as e:
             raise InputError(f"the IK gave up after [ik] max_evaluations = {budget} right-hand sides at "
                              f"{_where(path, float(e.args[0]))}: the path is too long or too hard to follow "
