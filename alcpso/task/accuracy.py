@@ -151,14 +151,37 @@ def stretch_gaps(path, u, times, tip, plan_t, ends) -> np.ndarray:
     return gaps
 
 
+BRUTE_PAIRS = 4_000_000  # point-vertex pairs up to which the nearest vertex is found without a k-d tree
+CHUNK_PAIRS = 500_000    # ... that many at a time (8 bytes each)
+
+
+def _nearest(points: np.ndarray, vertices: np.ndarray):
+    """Each point's distance to its nearest vertex and that vertex's index.
+
+    Up to BRUTE_PAIRS pairs (a fast plan's interval at 1 kHz: a few hundred samples each) the nearest
+    vertex is the least of |v|^2 - 2 p.v over all vertices, one matrix product per chunk, and its
+    distance is then computed directly; beyond, scipy's k-d tree, whose import (scipy.spatial and
+    scipy.sparse, 0.27 s) a fast plan's ``alcpso solve`` thus skips. The same vertex and distance as
+    the tree's (tests/test_ode.py), but where two vertices tie to rounding, either is nearest."""
+    P, V = points.shape[0], vertices.shape[0]
+    if P * V > BRUTE_PAIRS:
+        from scipy.spatial import cKDTree
+
+        return cKDTree(vertices).query(points)
+    j = np.empty(P, dtype=np.intp)
+    vv = (vertices * vertices).sum(-1)
+    step = max(1, CHUNK_PAIRS // V)
+    for at in range(0, P, step):
+        j[at:at + step] = np.argmin(vv[None, :] - 2.0 * (points[at:at + step] @ vertices.T), axis=1)
+    return np.sqrt(((points - vertices[j]) ** 2).sum(-1)), j
+
+
 def _to_polyline(points: np.ndarray, vertices: np.ndarray) -> np.ndarray:
     """Each point's distance from the polyline through ``vertices``, through the two edges at its
     nearest vertex (exact wherever the nearest edge touches the nearest vertex)."""
-    from scipy.spatial import cKDTree  # here: ``import alcpso`` and its services stay without scipy
-
     if vertices.shape[0] == 1:
         return np.linalg.norm(points - vertices[0], axis=-1)
-    near, j = cKDTree(vertices).query(points)
+    near, j = _nearest(points, vertices)
     best = near
     for a, b in ((np.maximum(j - 1, 0), j), (j, np.minimum(j + 1, vertices.shape[0] - 1))):
         A, B = vertices[a], vertices[b]
