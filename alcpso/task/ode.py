@@ -133,7 +133,7 @@ def dop853(fun, t0: float, t1: float, y0, rtol: float, atol: float) -> Solution:
     atol = np.asarray(atol)
     direction = np.sign(t1 - t0) if t1 != t0 else 1
     f = f_of(t0, y)
-    h_abs = _first_step(f_of, t0, y, t1, f, direction, c_order=7, rtol=rtol, atol=atol)
+    h_abs = _first_step(f_of, t0, y, t1, f, direction, order=7, rtol=rtol, atol=atol)
     K_ext = np.empty((c.N_STAGES_EXTENDED, y.size))
     K = K_ext[:stages + 1]
     exponent = -1 / (7 + 1)
@@ -191,7 +191,7 @@ def dop853(fun, t0: float, t1: float, y0, rtol: float, atol: float) -> Solution:
                     calls[0])
 
 
-def _first_step(fun, t0, y0, t_bound, f0, direction, c_order, rtol, atol) -> float:
+def _first_step(fun, t0, y0, t_bound, f0, direction, order, rtol, atol) -> float:
     """SciPy's select_initial_step (Hairer, Nørsett, Wanner, Sec. II.4), max_step unbounded."""
     if y0.size == 0:
         return np.inf
@@ -204,7 +204,7 @@ def _first_step(fun, t0, y0, t_bound, f0, direction, c_order, rtol, atol) -> flo
     h0 = min(h0, length)
     f1 = fun(t0 + h0 * direction, y0 + h0 * direction * f0)
     d2 = _rms((f1 - f0) / scale) / h0
-    h1 = max(1e-6, h0 * 1e-3) if d1 <= 1e-15 and d2 <= 1e-15 else (0.01 / max(d1, d2)) ** (1 / (c_order + 1))
+    h1 = max(1e-6, h0 * 1e-3) if d1 <= 1e-15 and d2 <= 1e-15 else (0.01 / max(d1, d2)) ** (1 / (order + 1))
     return min(100 * h0, h1, length, np.inf)
 
 
