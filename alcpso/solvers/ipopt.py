@@ -1,4 +1,4 @@
-"""IPOPT (casadi's, MUMPS included) on an ``solvers.nlp.Nlp``: its functions as numpy callbacks on
+"""IPOPT (casadi's, MUMPS included) on a ``solvers.nlp.Nlp``: its functions as numpy callbacks on
 casadi's raw buffers, its options, and the solvers already built.
 
 Building the casadi solver (four callbacks and ``nlpsol``) took 3.7 ms on the paper's task, a tenth of its
