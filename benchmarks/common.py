@@ -7,9 +7,11 @@ from __future__ import annotations
 
 import ctypes
 import dataclasses
+import json
 import os
 import platform
 import statistics
+import subprocess
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -20,6 +22,25 @@ _T0 = time.perf_counter()
 def log(msg: str) -> None:
     """A progress line on stderr (stdout stays free), stamped with the seconds since start."""
     print(f"[bench {time.perf_counter() - _T0:7.1f}s] {msg}", file=sys.stderr, flush=True)
+
+
+def command_runs(args: Sequence[str], reps: int, cwd=None, timeout: float = 600.0) -> list[tuple[float, dict]]:
+    """``alcpso ARGS --json`` in ``reps`` fresh processes, as a user's second run: Python's bytecode cache on
+    (this machine sets PYTHONDONTWRITEBYTECODE, 0.1 s of compiling per run), and one first run left out,
+    which fills it and the compiled casadi functions' cache. (wall s, the parsed JSON) per run; a failed
+    run raises RuntimeError with its last stderr line."""
+    alcpso = os.path.join(os.path.dirname(sys.executable), "alcpso")
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    runs = []
+    for k in range(reps + 1):
+        t = time.perf_counter()
+        out = subprocess.run([alcpso, *args], cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
+        wall = time.perf_counter() - t
+        if out.returncode != 0:
+            raise RuntimeError((out.stderr.strip().splitlines() or ["no message"])[-1][:200])
+        if k:
+            runs.append((wall, json.loads(out.stdout)))
+    return runs
 
 
 @dataclasses.dataclass(frozen=True)

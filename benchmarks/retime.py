@@ -18,10 +18,7 @@ Usage: ``python benchmarks/retime.py [--out reports/retime.md] [--reps 5] [--poi
 from __future__ import annotations
 
 import argparse
-import json
-import os
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
@@ -29,7 +26,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
-from common import load_average, log, machine
+from common import command_runs, load_average, log, machine
 
 from alcpso.base import outputs, resources
 from alcpso.models.samples import check_trajectory
@@ -61,21 +58,13 @@ def write_inputs(folder: Path, points: int) -> None:
 
 
 def command(folder: Path, reps: int) -> tuple[list[float], dict]:
-    alcpso = Path(sys.executable).with_name("alcpso")
-    argv = [str(alcpso), "retime", "--path", "path.csv", "--urdf", "panda.urdf", "--joint-limits",
-            "joint_limits.yaml", "--json"]
-    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
-    walls, out = [], None
-    for k in range(reps + 1):
-        t = time.perf_counter()
-        p = subprocess.run(argv, cwd=folder, env=env, capture_output=True, text=True, timeout=600)
-        wall = time.perf_counter() - t
-        if p.returncode != 0:
-            raise SystemExit(f"alcpso retime failed: {p.stderr.strip().splitlines()[-1]}")
-        if k:                                  # the first run fills the caches
-            walls.append(wall)
-        out = json.loads(p.stdout)
-    return walls, out
+    """``alcpso retime`` on the inputs in ``folder``: each run's wall time and the last answer."""
+    try:
+        runs = command_runs(["retime", "--path", "path.csv", "--urdf", "panda.urdf", "--joint-limits",
+                             "joint_limits.yaml", "--json"], reps, cwd=folder)
+    except RuntimeError as e:
+        raise SystemExit(f"alcpso retime failed: {e}") from None
+    return [w for w, _ in runs], runs[-1][1]
 
 
 def peers_at_1khz(folder: Path, h) -> list[dict]:

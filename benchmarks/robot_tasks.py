@@ -20,16 +20,14 @@ Usage: ``python benchmarks/robot_tasks.py [--out reports/robot_tasks.md] [--reps
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import statistics
-import subprocess
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
-from common import load_average, log, machine
+from common import command_runs, load_average, log, machine
 
 from alcpso import peers
 from alcpso.base import outputs
@@ -49,21 +47,11 @@ def task_file(name: str) -> Path:
 
 
 def cli(name: str, kt: float, reps: int) -> dict:
-    """The command from start to answer, median of ``reps`` fresh processes."""
-    alcpso = Path(sys.executable).with_name("alcpso")
-    # As a user runs it: Python's bytecode cache on (this machine sets PYTHONDONTWRITEBYTECODE, 0.1 s of
-    # compiling per run), and a first run left out that fills it and the compiled torque function's cache.
-    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
-    runs = []
-    for k in range(reps + 1):
-        t = time.perf_counter()
-        out = subprocess.run([str(alcpso), "solve", "--env", str(task_file(name)), "--kt", f"{kt:g}", "--json"],
-                             capture_output=True, text=True, timeout=600, env=env)
-        wall = time.perf_counter() - t
-        if out.returncode != 0:
-            return {"task": name, "kt": kt, "error": out.stderr.strip().splitlines()[-1][:200]}
-        if k:
-            runs.append((wall, json.loads(out.stdout)))
+    """The command from start to answer, median of ``reps`` fresh processes (``common.command_runs``)."""
+    try:
+        runs = command_runs(["solve", "--env", str(task_file(name)), "--kt", f"{kt:g}", "--json"], reps)
+    except RuntimeError as e:
+        return {"task": name, "kt": kt, "error": str(e)}
     wall = statistics.median(w for w, _ in runs)
     d = runs[-1][1]
     return {"task": name, "kt": kt, "command_s": wall, "wall_s": statistics.median(r["wall_s"] for _, r in runs),

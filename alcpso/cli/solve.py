@@ -91,13 +91,11 @@ def peak_torques(dynamics, trajectory):
     import numpy as np
 
     from ..models.dynamics import along
+    from ..models.samples import change_rate
 
     t, samples = trajectory.sample(1000.0)
     tau = along(dynamics, samples)
-    dt = np.diff(t)
-    ok = dt > 1e-9
-    rate = (np.abs(np.diff(tau, axis=0))[ok] / dt[ok, None]).max(axis=0) if ok.any() else np.zeros(tau.shape[1])
-    return np.abs(tau).max(axis=0), rate
+    return np.abs(tau).max(axis=0), change_rate(t, tau)
 
 
 def joint_names(env, problem) -> list[str]:

@@ -68,6 +68,17 @@ class LimitCheck:
         return self.worst_ratio > 1.0 + tolerance
 
 
+def change_rate(t: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """max |Δx| / Δt per column of x (samples, columns) between consecutive samples at times t: the rate a
+    controller at that sampling sees (0 with fewer than two samples). Steps under 1e-9 s are left out: the
+    end sample may sit a rounding away from the last regular one."""
+    dt = np.diff(t)
+    ok = dt > 1e-9
+    if not ok.any():
+        return np.zeros(x.shape[1:])
+    return (np.abs(np.diff(x, axis=0))[ok] / dt[ok, None]).max(axis=0)
+
+
 def check_samples(t, samples, limits: Limits) -> LimitCheck:
     """Peaks of sampled |v|, |a|, |jerk| (and |torque| and its rate, when sampled and limited, and the
     position, when the joints have ranges) against the limits.
@@ -101,24 +112,16 @@ def check_samples(t, samples, limits: Limits) -> LimitCheck:
     t = np.asarray(t, float)
     lim = limit_arrays(limits)
     a = np.asarray(samples["acceleration"], float)
-    jerk = np.abs(np.asarray(samples["jerk"], float)).max(axis=0)
-    dt = np.diff(t)
-    if len(t) > 1:
-        ok = dt > 1e-9          # the end sample may sit a rounding away from the last regular one
-        if ok.any():
-            jerk = np.maximum(jerk, (np.abs(np.diff(a, axis=0))[ok] / dt[ok, None]).max(axis=0))
+    jerk = np.maximum(np.abs(np.asarray(samples["jerk"], float)).max(axis=0), change_rate(t, a))
     peak = {"velocity": np.abs(np.asarray(samples["velocity"], float)).max(axis=0),
             "acceleration": np.abs(a).max(axis=0), "jerk": jerk}
-    rate = float(1.0 / np.median(dt)) if len(t) > 1 else float("inf")
+    rate = float(1.0 / np.median(np.diff(t))) if len(t) > 1 else float("inf")
     ratio = {k: peak[k] / lim[k] for k in KINDS}
     if "torque" in samples and getattr(limits, "torque_nm", None) is not None:
         peak["torque"] = np.abs(np.asarray(samples["torque"], float)).max(axis=0)
         ratio["torque"] = peak["torque"] / np.asarray(limits.torque_nm, float)
-    if "torque" in samples and getattr(limits, "torque_rate_nm_s", None) is not None and len(t) > 1:
-        # the torque's change between samples over their spacing, as the jerk's above: what a drive sees
-        ok = dt > 1e-9
-        step = np.abs(np.diff(np.asarray(samples["torque"], float), axis=0))[ok] / dt[ok, None]
-        peak["torque_rate"] = step.max(axis=0) if ok.any() else np.zeros(step.shape[1])
+    if "torque" in samples and getattr(limits, "torque_rate_nm_s", None) is not None:
+        peak["torque_rate"] = change_rate(t, np.asarray(samples["torque"], float))     # what a drive sees
         ratio["torque_rate"] = peak["torque_rate"] / np.asarray(limits.torque_rate_nm_s, float)
     if "position" in samples and getattr(limits, "position_deg", None) is not None:
         # the joint ranges: |q - middle| over half the range (above 1 is outside); an open side is not a bound
